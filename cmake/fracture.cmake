@@ -9,7 +9,7 @@ add_library(meshbits_fracture
   src/marching_cubes.cpp
   src/solid_check.cpp
   src/fragments.cpp
-  src/round_solid.cpp
+  src/repair_solid.cpp
   src/boolean_cgal.cpp)  # the only file that includes CGAL
 add_library(meshbits::fracture ALIAS meshbits_fracture)
 target_link_libraries(meshbits_fracture PUBLIC meshbits_core PRIVATE meshbits_warnings CGAL::CGAL TBB::tbb)

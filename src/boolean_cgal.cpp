@@ -1,10 +1,12 @@
 // split(), check_solid() and the benchmark baseline on CGAL Polygon_mesh_processing corefinement.
 // This is the only meshbits file that includes CGAL (GPL): replace it to use another engine.
+#include <algorithm>
 #include <exception>
 #include <string>
 #include <vector>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/box_intersection_d.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/shape_predicates.h>
@@ -135,6 +137,56 @@ Result<void> check_solid(const SolidMesh& solid, std::string_view what) {
     return Error{Status::kInvalidMesh, std::string(what) + ": check failed: " + e.what()};
   }
   return {};
+}
+
+Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const SolidMesh& solid,
+                                                                          const PositionSet* fixed) {
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  try {
+    SurfaceMesh sm;
+    if (!to_surface_mesh(solid, sm)) return invalid("mesh", "has a non-manifold edge", "repair the mesh");
+    std::vector<std::pair<FaceIndex, FaceIndex>> found;
+    if (fixed == nullptr) {
+      PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
+    } else {
+      // Suspects: faces with a vertex that is not fixed. Tested: suspects and every face whose box
+      // touches a suspect's (any pair involving a suspect is among them).
+      using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t>;
+      std::vector<uint8_t> is_new(solid.vertex_count());
+      for (size_t v = 0; v < solid.vertex_count(); ++v) is_new[v] = !fixed->contains(solid.vertex(v));
+      std::vector<Box> all, suspects;
+      all.reserve(solid.triangle_count());
+      for (uint32_t t = 0; t < solid.triangle_count(); ++t) {
+        CGAL::Bbox_3 b;
+        bool suspect = false;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = solid.triangles[3 * size_t{t} + k];
+          b += CGAL::Bbox_3(solid.positions[3 * v], solid.positions[3 * v + 1], solid.positions[3 * v + 2],
+                            solid.positions[3 * v], solid.positions[3 * v + 1], solid.positions[3 * v + 2]);
+          suspect |= is_new[v] != 0;
+        }
+        all.emplace_back(b, t);
+        if (suspect) suspects.emplace_back(b, t);
+      }
+      if (suspects.empty()) return pairs;
+      std::vector<uint8_t> tested(solid.triangle_count());
+      for (const Box& b : suspects) tested[b.info()] = 1;
+      CGAL::box_intersection_d(suspects.begin(), suspects.end(), all.begin(), all.end(),
+                               [&](const Box& a, const Box& b) { tested[a.info()] = tested[b.info()] = 1; });
+      std::vector<FaceIndex> range;
+      for (uint32_t t = 0; t < solid.triangle_count(); ++t)
+        if (tested[t]) range.push_back(FaceIndex(t));
+      PMP::self_intersections<CGAL::Sequential_tag>(range, sm, std::back_inserter(found));
+    }
+    pairs.reserve(found.size());
+    for (const auto& [a, b] : found)
+      pairs.emplace_back(std::min<uint32_t>(a.idx(), b.idx()), std::max<uint32_t>(a.idx(), b.idx()));
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  } catch (const std::exception& e) {
+    return Error{Status::kInvalidMesh, std::string("self-intersection test failed: ") + e.what()};
+  }
+  return pairs;
 }
 
 bool is_degenerate_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {

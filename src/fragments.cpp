@@ -2,6 +2,7 @@
 #include "meshbits/fragments.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -27,6 +28,7 @@ struct Fracturer {
   std::vector<Box3> cutter_boxes;
   const FractureOptions& options;
   std::vector<std::vector<Box3>> triangle_boxes;  // per cutter, per triangle
+  RepairOptions repair;                           // snap length and the input's vertices
 
   // True when some triangle of cutter j has a box touching `box`. When none does, the cutter's
   // surface does not meet the piece, which therefore lies wholly inside or wholly outside it and
@@ -47,7 +49,7 @@ struct Fracturer {
       std::vector<SolidMesh> pieces;
       for (SolidMesh* part : {&parts->inside, &parts->outside}) {
         if (part->triangle_count() == 0) continue;
-        auto cleaned = remove_degenerate_triangles(*part, "cutter " + std::to_string(j));
+        auto cleaned = remove_degenerate_triangles(*part, "cutter " + std::to_string(j), repair);
         if (!cleaned) return cleaned.error();
         for (SolidMesh& c : connected_components(*cleaned)) pieces.push_back(std::move(c));
       }
@@ -151,7 +153,12 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
   if (options.check_input)
     if (auto r = check_solid(mesh, "mesh"); !r) return r.error();
   const Box3 mesh_box = bounds(mesh);
-  Fracturer f{cutters, {}, options, {}};
+  const PositionSet input_vertices(mesh);
+  Fracturer f{cutters, {}, options, {}, {}};
+  f.repair.fixed = &input_vertices;
+  f.repair.snap_length = options.snap_length > 0    ? options.snap_length
+                         : options.snap_length == 0 ? std::ldexp(mesh_box.diagonal(), -22)
+                                                    : 0;
   f.cutter_boxes.reserve(cutters.size());
   for (size_t j = 0; j < cutters.size(); ++j) {
     const std::string name = "cutter " + std::to_string(j);
@@ -184,12 +191,20 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
     const std::string name = "fragment " + std::to_string(i);
     if (piece.interior.empty()) piece.interior.assign(piece.triangle_count(), 0);
     if (options.round_to_float) {
-      auto rounded = round_solid_to_float(piece, name);
+      auto rounded = round_solid_to_float(piece, name, f.repair);
       if (!rounded) {
         errors[i] = rounded.error();
         return;
       }
       piece = std::move(rounded).value();
+    }
+    if (options.repair_self_intersections) {
+      auto repaired = repair_self_intersections(piece, name, f.repair);
+      if (!repaired) {
+        errors[i] = repaired.error();
+        return;
+      }
+      piece = std::move(repaired).value();
     }
     if (options.check_fragments)
       if (auto ok = check_solid(piece, name); !ok) errors[i] = ok.error();

@@ -365,6 +365,38 @@ TEST(RecipeFragments, SphereAndCylinderGivePlugAndPiercedShell) {
   EXPECT_LT(signed_volume(f[0]), signed_volume(f[1]));
 }
 
+TEST(RecipeFragments, CrossingDisplacedCracksAreFreeOfSelfIntersectionsOnlyWithSnapping) {
+  // Two displaced planes that both contain the cube's y axis cross each other on mesh vertices:
+  // the cut leaves edges a few ulps long and rounding turns slivers inside out. Snapping (and the
+  // repair) must leave no self-intersection; without them the same cut is known to leave some,
+  // which shows that this case exercises them.
+  for (const char* name : {"cube_crack_noise", "cube_crack_cellular", "bulb_8_fragments"}) {
+    SCOPED_TRACE(name);
+    const fs::path path = fs::path(MESHBITS_DATA_DIR) / "recipes" / (std::string(name) + ".json");
+    auto recipe = read_recipe_json(path.string());
+    ASSERT_TRUE(recipe.ok()) << recipe.error().message;
+    auto file = MeshFile::load(testing::recipe_mesh(path, *recipe));
+    ASSERT_TRUE(file.ok()) << file.error().message;
+    const SolidMesh mesh = solid_from_mesh(file->mesh());
+    const auto fragments = fracture_ok(mesh, *recipe);
+    ASSERT_GE(fragments.size(), 4u);
+    expect_sealed_partition(mesh, fragments);  // check_solid() includes the self-intersection test
+
+    FractureRecipeOptions raw;
+    raw.fracture.snap_length = -1;
+    raw.fracture.repair_self_intersections = false;
+    size_t intersecting = 0;
+    for (const SolidMesh& f : fracture_ok(mesh, *recipe, raw)) {
+      auto pairs = find_self_intersections(f);
+      ASSERT_TRUE(pairs.ok());
+      intersecting += !pairs->empty();
+    }
+    if (std::string(name) == "cube_crack_noise") {
+      EXPECT_GT(intersecting, 0u) << "the case no longer needs snapping";
+    }
+  }
+}
+
 TEST(RecipeFragments, OpenMeshIsRefusedWithAClearMessage) {
   Mesh m = gen::cube(4);
   m.triangles.resize(m.triangles.size() - 6);  // drop two triangles: a hole

@@ -379,10 +379,12 @@ TEST(Fragments, DoublePrecisionOutputIsSealedToo) {
 
 TEST(RoundToFloat, RemovesZeroAreaTrianglesWithoutMovingVertices) {
   // Cube cut at z = 0.1 (not a float): in double, cut points on a face are off the cut line by an
-  // ulp, so the retriangulation has slivers that collapse when rounded.
+  // ulp, so the retriangulation has slivers that collapse when rounded. Without snapping (which
+  // would already merge them after the cut), the flips and zero-length collapses do it.
   const SolidMesh cube = solid_from_mesh(gen::cube(4));
   FractureOptions options;
   options.round_to_float = false;
+  options.snap_length = -1;
   const auto frags = fracture_ok(cube, {plane_cutter(bounds(cube), {0, 0, 0.1}, {0, 0, 1}, 16)}, options);
   ASSERT_EQ(frags.size(), 2u);
   size_t collapsed_before = 0;
@@ -403,6 +405,120 @@ TEST(RoundToFloat, RemovesZeroAreaTrianglesWithoutMovingVertices) {
     EXPECT_NEAR(signed_volume(*r, {0, 0, 0}), signed_volume(naive, {0, 0, 0}), 1e-12);
   }
   EXPECT_GT(collapsed_before, 0u) << "the case no longer exercises the repair";
+}
+
+// A closed cube with triangle `t` split 1-to-3 at a new vertex `n` (appended last).
+SolidMesh split_triangle(SolidMesh s, size_t t, const Vec3d& n) {
+  const uint32_t a = s.triangles[3 * t], b = s.triangles[3 * t + 1], c = s.triangles[3 * t + 2];
+  const uint32_t v = static_cast<uint32_t>(s.vertex_count());
+  s.positions.insert(s.positions.end(), n.begin(), n.end());
+  s.triangles[3 * t + 2] = v;  // (a, b, v)
+  s.triangles.insert(s.triangles.end(), {b, c, v, c, a, v});
+  s.interior.assign(s.triangle_count(), 0);
+  return s;
+}
+
+// The vertex of triangle `t` that is first, its neighbour along the first edge and the third one.
+std::array<Vec3d, 3> corners(const SolidMesh& s, size_t t) {
+  return {s.vertex(s.triangles[3 * t]), s.vertex(s.triangles[3 * t + 1]), s.vertex(s.triangles[3 * t + 2])};
+}
+
+bool has_position(const SolidMesh& s, const Vec3d& p) {
+  for (size_t v = 0; v < s.vertex_count(); ++v)
+    if (s.vertex(v) == p) return true;
+  return false;
+}
+
+TEST(SelfIntersections, FullAndLocalTestsFindTheSamePairs) {
+  const SolidMesh cube = solid_from_mesh(gen::cube(4));
+  const PositionSet all(cube), none;
+  for (const PositionSet* fixed : {static_cast<const PositionSet*>(nullptr), &all, &none}) {
+    auto pairs = find_self_intersections(cube, fixed);
+    ASSERT_TRUE(pairs.ok()) << pairs.error().message;
+    EXPECT_TRUE(pairs->empty());
+  }
+  // Pull the centre vertex of the +z face through the cube and out of the -z face.
+  SolidMesh bad = cube;
+  size_t moved = SIZE_MAX;
+  for (size_t v = 0; v < bad.vertex_count(); ++v)
+    if (bad.vertex(v) == Vec3d{0, 0, 1}) moved = v;
+  ASSERT_NE(moved, SIZE_MAX);
+  bad.positions[3 * moved + 2] = -1.5;
+  auto full = find_self_intersections(bad);
+  auto local = find_self_intersections(bad, &all);  // only faces around the moved vertex are suspects
+  ASSERT_TRUE(full.ok() && local.ok());
+  EXPECT_FALSE(full->empty());
+  EXPECT_EQ(*full, *local);
+  for (auto [a, b] : *full) EXPECT_LT(a, b);
+  EXPECT_FALSE(check_solid(bad, "pierced cube").ok());
+}
+
+TEST(RoundToFloat, SnapsEdgesShorterThanTheSnapLengthAndNeverMovesFixedVertices) {
+  // A new vertex 1e-9 from a cube vertex, inside one of its triangles (as a cut passing next to a
+  // mesh vertex leaves it).
+  const SolidMesh cube = solid_from_mesh(gen::cube(2));
+  const auto c = corners(cube, 0);
+  const Vec3d near{c[0][0] + 0.5e-9 * (c[1][0] + c[2][0] - 2 * c[0][0]), c[0][1] + 0.5e-9 * (c[1][1] + c[2][1] - 2 * c[0][1]),
+                   c[0][2] + 0.5e-9 * (c[1][2] + c[2][2] - 2 * c[0][2])};
+  const SolidMesh s = split_triangle(cube, 0, near);
+  ASSERT_TRUE(check_solid(s, "split cube").ok());
+  const PositionSet fixed(cube);
+  RepairOptions snap;
+  snap.snap_length = 1e-6;
+  snap.fixed = &fixed;
+  auto snapped = remove_degenerate_triangles(s, "split cube", snap);
+  ASSERT_TRUE(snapped.ok()) << snapped.error().message;
+  EXPECT_EQ(snapped->triangle_count(), cube.triangle_count());
+  EXPECT_FALSE(has_position(*snapped, near));
+  for (size_t v = 0; v < cube.vertex_count(); ++v) EXPECT_TRUE(has_position(*snapped, cube.vertex(v)));
+  EXPECT_TRUE(check_solid(*snapped, "snapped").ok());
+  EXPECT_NEAR(signed_volume(*snapped, {0, 0, 0}), signed_volume(cube, {0, 0, 0}), 1e-15);
+  // Shorter snap length, or both ends fixed: the edge stays.
+  snap.snap_length = 1e-10;
+  EXPECT_EQ(remove_degenerate_triangles(s, "split cube", snap)->triangle_count(), s.triangle_count());
+  PositionSet both(s);
+  snap.snap_length = 1e-6;
+  snap.fixed = &both;
+  EXPECT_EQ(remove_degenerate_triangles(s, "split cube", snap)->triangle_count(), s.triangle_count());
+  // Without a fixed set the smaller position is kept; either way no vertex moves to a new place.
+  snap.fixed = nullptr;
+  auto free_snap = round_solid_to_float(s, "split cube", snap);
+  ASSERT_TRUE(free_snap.ok());
+  EXPECT_EQ(free_snap->triangle_count(), cube.triangle_count());
+  for (size_t v = 0; v < free_snap->vertex_count(); ++v)
+    EXPECT_TRUE(has_position(s, free_snap->vertex(v)) || has_position(round_to_float(s), free_snap->vertex(v)));
+}
+
+TEST(RepairSelfIntersections, CollapsesTheShortEdgeOfAFoldedSliver) {
+  // A new vertex 1e-9 from a cube vertex but just across one edge of the triangle it splits: the
+  // sub-triangle on that edge is turned over and overlaps the neighbour (what rounding does to a
+  // sliver).
+  const SolidMesh cube = solid_from_mesh(gen::cube(2));
+  const auto c = corners(cube, 0);  // edge c0-c1 is shared with the neighbour
+  const Vec3d out{c[0][0] + 1e-9 * (c[1][0] - c[2][0]), c[0][1] + 1e-9 * (c[1][1] - c[2][1]),
+                  c[0][2] + 1e-9 * (c[1][2] - c[2][2])};
+  const SolidMesh folded = split_triangle(cube, 0, out);
+  auto pairs = find_self_intersections(folded);
+  ASSERT_TRUE(pairs.ok());
+  ASSERT_FALSE(pairs->empty()) << "the case no longer folds";
+  const PositionSet fixed(cube);
+  RepairOptions o;
+  o.fixed = &fixed;
+  o.max_repair_length = 1e-6;
+  size_t repaired = 0;
+  auto r = repair_self_intersections(folded, "folded cube", o, &repaired);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GE(repaired, 1u);
+  EXPECT_TRUE(check_solid(*r, "repaired").ok());
+  EXPECT_FALSE(has_position(*r, out));
+  for (size_t v = 0; v < cube.vertex_count(); ++v) EXPECT_TRUE(has_position(*r, cube.vertex(v)));
+  // Nothing short enough to collapse: a clear error, not a silent pass.
+  o.max_repair_length = 1e-12;
+  auto refused = repair_self_intersections(folded, "folded cube", o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status(), Status::kUnsupported);
+  EXPECT_NE(refused.error().message.find("folded cube: "), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("pairs of triangles intersect"), std::string::npos);
 }
 
 std::vector<SolidMesh> six_cutters(const SolidMesh& mesh) {

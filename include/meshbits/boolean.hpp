@@ -8,6 +8,8 @@
 
 #include <cstddef>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "meshbits/solid_mesh.hpp"
 #include "meshbits/status.hpp"
@@ -50,22 +52,58 @@ Result<void> check_closed(const SolidMesh& solid, std::string_view what = "mesh"
 // Exact test: are the three points collinear (zero area, including coincident points)?
 bool is_degenerate_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c);
 
-// Rounds every coordinate of `solid` to float32 (what a glTF or OBJ file stores) and removes the
-// zero-area triangles the rounding creates, without moving any vertex again: a triangle whose
-// middle vertex now lies on its long edge is flipped with its neighbour across that edge (the two
-// new triangles cover exactly the neighbour's old area), an edge whose ends now coincide is
-// collapsed when the link condition allows it. Geometry, volume and closedness are unchanged by
-// these edits; vertices already representable in float32 (the input mesh's) stay bit-exact.
-// Errors: kUnsupported when a degenerate triangle cannot be removed this way. It does NOT test
-// self-intersections (rounding moves a vertex by <= half an ulp, which can only make surfaces that
-// are closer than that touch): run check_solid() for that guarantee. O(n) per pass, few passes.
-Result<SolidMesh> round_solid_to_float(const SolidMesh& solid, std::string_view what = "fragment");
+// How the repairs below may change a cut solid.
+struct RepairOptions {
+  // Snap length, in mesh units: an edge shorter than this is collapsed (one end merged into the
+  // other, which keeps its exact position) unless both ends are fixed. A cut creates such edges
+  // where it passes within rounding distance of a mesh vertex, edge or earlier cut; rounding can
+  // then fold the sliver through a neighbour. 0: only zero-length edges are collapsed.
+  // fracture() uses 2^-22 x the mesh's bounding-box diagonal (2.4e-7 of it, a few float32 ulps).
+  double snap_length = 0;
+  // Positions that are never moved (the input mesh's vertices); nullptr: none is fixed.
+  const PositionSet* fixed = nullptr;
+  // repair_self_intersections(): the longest edge it may collapse (0: 64 x snap_length).
+  double max_repair_length = 0;
+};
 
-// The same repair without rounding: removes zero-area triangles (exact test) by the same flips
-// and collapses. Epick rounds intersection points to double, so a cut of a piece that an earlier
-// cut produced can yield a few; fracture() runs this after every split, before the next cut
-// (CGAL's corefinement requires non-degenerate input).
-Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, std::string_view what = "fragment");
+// Rounds every coordinate of `solid` to float32 (what a glTF or OBJ file stores), then removes
+// what the rounding breaks, never moving a vertex to a new position: edges shorter than
+// options.snap_length (including those whose ends now coincide) are collapsed when the link
+// condition allows and no neighbouring triangle flips or degenerates; a zero-area triangle whose
+// middle vertex lies on its long edge is flipped with its neighbour across that edge (the two new
+// triangles cover exactly the neighbour's old area). The result is closed and consistently
+// oriented; its volume differs from the input's by at most ~snap_length x the collapsed edges'
+// neighbourhood area; fixed positions (and so the input mesh's vertices) stay bit-exact.
+// Errors: kUnsupported when a zero-area triangle cannot be removed this way. It does NOT test
+// self-intersections: repair_self_intersections() does. O(n) per pass, few passes.
+Result<SolidMesh> round_solid_to_float(const SolidMesh& solid, std::string_view what = "fragment",
+                                       const RepairOptions& options = {});
+
+// The same repair without rounding: removes zero-area triangles (exact test) and collapses edges
+// shorter than options.snap_length. Epick rounds intersection points to double, so a cut of a
+// piece that an earlier cut produced can yield a few; fracture() runs this after every split,
+// before the next cut (CGAL's corefinement requires non-degenerate input).
+Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, std::string_view what = "fragment",
+                                              const RepairOptions& options = {});
+
+// Pairs of triangles (indices, first < second) that intersect other than in a shared vertex or
+// edge (CGAL's exact test). With `fixed`, only triangles that have a vertex outside `fixed` and the
+// triangles whose boxes touch theirs are tested: for a piece cut from a self-intersection-free mesh
+// by a self-intersection-free cutter, only faces with a new vertex can be involved, and the test
+// costs O(k log n) for k such faces instead of O(n log n). Sorted. Errors: kInvalidMesh for a
+// non-manifold solid.
+Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const SolidMesh& solid,
+                                                                          const PositionSet* fixed = nullptr);
+
+// Removes self-intersections of a cut piece (after rounding) by collapsing, shortest first, the
+// edges of the intersecting triangles that are at most options.max_repair_length long and have an
+// end that is not fixed, with the checks of round_solid_to_float(); repeats the test until none is
+// left (at most 8 rounds). The kept end never moves, so fixed vertices stay bit-exact.
+// `repaired` (optional) receives the number of collapsed edges.
+// Errors: kUnsupported naming `what` and the number of pairs left when the collapses run out.
+// Cost: one find_self_intersections(solid, options.fixed) per round.
+Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_view what,
+                                            const RepairOptions& options, size_t* repaired = nullptr);
 
 // Baseline for bench/: converts both solids to CGAL meshes and runs the bare CGAL corefinement
 // that split() is built on (intersection and difference in one call, no visitor, no output

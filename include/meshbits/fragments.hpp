@@ -30,6 +30,15 @@ struct FractureOptions {
   // Round the fragments to float32 (round_solid_to_float() in boolean.hpp: zero-area triangles
   // the rounding creates are flipped or collapsed away). Off: coordinates stay double.
   bool round_to_float = true;
+  // Snap length of the clean-up after every cut and after rounding (RepairOptions::snap_length in
+  // boolean.hpp: shorter edges with an end the cut created are collapsed). 0: 2^-22 x the mesh's
+  // bounding-box diagonal (2.4e-7 of it); negative: only zero-length edges.
+  double snap_length = 0;
+  // After rounding, find the self-intersections of every fragment and remove them by collapsing
+  // short edges the cuts created (repair_self_intersections() in boolean.hpp); a fragment that
+  // still intersects itself is an error. Only faces with a vertex the cuts created are tested:
+  // O(k log n) per fragment for k such faces.
+  bool repair_self_intersections = true;
   // check_solid() every output fragment (catches a self-intersection created by rounding, i.e.
   // two surfaces of one fragment closer than half a float32 ulp). Costs about one
   // self-intersection test of the whole output.

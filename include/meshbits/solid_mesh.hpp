@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "meshbits/mesh.hpp"
@@ -58,6 +59,33 @@ struct Box3 {
     const double dx = max[0] - min[0], dy = max[1] - min[1], dz = max[2] - min[2];
     return std::sqrt(dx * dx + dy * dy + dz * dz);
   }
+};
+
+// A set of exact positions (compared bit for bit): the vertices of an input mesh, which a repair of
+// cut pieces must never move. O(1) expected per insert and lookup; one hash node per position.
+class PositionSet {
+ public:
+  PositionSet() = default;
+  explicit PositionSet(const SolidMesh& mesh) {
+    set_.reserve(mesh.vertex_count());
+    for (size_t v = 0; v < mesh.vertex_count(); ++v) insert(mesh.vertex(v));
+  }
+  void insert(const Vec3d& p) { set_.insert(key(p)); }
+  bool contains(const Vec3d& p) const { return set_.count(key(p)) != 0; }
+  size_t size() const { return set_.size(); }
+
+ private:
+  using Key = std::array<uint64_t, 3>;
+  static Key key(const Vec3d& p) {
+    return {std::bit_cast<uint64_t>(p[0]), std::bit_cast<uint64_t>(p[1]), std::bit_cast<uint64_t>(p[2])};
+  }
+  struct Hash {
+    size_t operator()(const Key& k) const {
+      return static_cast<size_t>((k[0] * 0x9E3779B97F4A7C15ull) ^ (k[1] * 0xC2B2AE3D27D4EB4Full) ^
+                                 (k[2] * 0x165667B19E3779F9ull));
+    }
+  };
+  std::unordered_set<Key, Hash> set_;
 };
 
 // Bounding box of the vertices referenced by triangles. O(triangles).

@@ -136,14 +136,10 @@ void expect_valid_gltf(const fs::path& file) {
 }
 
 // Fragments of `glb` checked against the encoded mesh `encoded`: closed, consistently oriented,
-// manifold, no zero-area triangle, float32, volumes add up (relative 1e-6), every encoded vertex
-// used by a triangle present bit for bit; and, with `intersection_free`, no self-intersection.
-// Known limit (docs/fracture.md, "Limits"): when a displaced cutter crosses the faces of an
-// earlier cut, CGAL's corefinement with inexact constructions (Epick) can return a part whose
-// triangles intersect (seen on cube_crack_noise, bulb_8 and 3-cutter spheres); those cases are
-// checked without the self-intersection test and `self_intersecting` counts them.
-std::vector<GlbFragment> expect_sealed_fragments(const fs::path& encoded, const fs::path& glb,
-                                                 bool intersection_free = true, size_t* self_intersecting = nullptr) {
+// manifold, no zero-area triangle, no self-intersection (CGAL's exact test over all faces),
+// float32, volumes add up (relative 1e-6), every encoded vertex used by a triangle present bit for
+// bit.
+std::vector<GlbFragment> expect_sealed_fragments(const fs::path& encoded, const fs::path& glb) {
   auto file = MeshFile::load(encoded);
   EXPECT_TRUE(file.ok()) << (file.ok() ? "" : file.error().message);
   if (!file.ok()) return {};
@@ -160,10 +156,7 @@ std::vector<GlbFragment> expect_sealed_fragments(const fs::path& encoded, const 
     auto closed = check_closed(s, frags[i].name);
     EXPECT_TRUE(closed.ok()) << glb << ": " << closed.error().message;
     auto ok = check_solid(s, frags[i].name);
-    if (intersection_free) {
-      EXPECT_TRUE(ok.ok()) << glb << ": " << ok.error().message;
-    }
-    if (!ok.ok() && self_intersecting) ++*self_intersecting;
+    EXPECT_TRUE(ok.ok()) << glb << ": " << ok.error().message;
     sum += signed_volume(s, origin);
     for (size_t v = 0; v < s.vertex_count(); ++v)
       seen.emplace(std::bit_cast<uint32_t>(static_cast<float>(s.positions[3 * v])),
@@ -235,13 +228,7 @@ TEST(FractureCli, EveryExampleRecipeEncodesOnItsMeshAndFractures) {
     CliRun fr = meshbits({"fracture", enc.string(), "-o", glb.string(), "--json"});
     ASSERT_EQ(fr.code, 0) << fr.err;
     const auto fj = json_of(fr);
-    // One cutter, or flat cutters: the fragments are free of self-intersections. Displaced
-    // cutters crossing earlier cuts: see expect_sealed_fragments().
-    const bool crossing_displaced = recipe->planes.size() + recipe->cylinders.size() + recipe->volumes.size() > 1 &&
-                                    !recipe->noises.empty();
-    size_t self_intersecting = 0;
-    const auto frags = expect_sealed_fragments(enc, glb, !crossing_displaced, &self_intersecting);
-    if (self_intersecting) std::printf("  %s: %zu fragment(s) with self-intersecting triangles\n", stem.c_str(), self_intersecting);
+    const auto frags = expect_sealed_fragments(enc, glb);
     ASSERT_EQ(frags.size(), fj["fragments"].size());
     EXPECT_GE(frags.size(), 2u);
     if (auto it = promised.find(stem); it != promised.end()) {
@@ -286,7 +273,7 @@ TEST(FractureCli, OutputBytesAreIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_GT(ga.size(), 1000u);
   EXPECT_EQ(ga, slurp(dir / "b.glb"));
   EXPECT_EQ(ga, slurp(dir / "c.glb"));
-  const auto frags = expect_sealed_fragments(enc, dir / "a.glb", false);  // crossing displaced cutters
+  const auto frags = expect_sealed_fragments(enc, dir / "a.glb");
   EXPECT_GE(frags.size(), 5u);  // 4 quarters, the plug split by both planes
   expect_valid_gltf(dir / "a.glb");
 }

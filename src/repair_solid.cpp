@@ -1,0 +1,322 @@
+// round_solid_to_float(), remove_degenerate_triangles(), repair_self_intersections(): the clean-up
+// of cut solids by edge flips and edge collapses that never move a vertex to a new position.
+//
+// Why collapses: Epick rounds every intersection point to double, and a file stores float32. Where
+// a cut passes within rounding distance of a mesh vertex, a mesh edge or an earlier cut, it leaves
+// edges a few ulps long; rounding can turn the slivers around them inside out so that they pierce
+// a neighbour. Merging the ends of such an edge (the snap step of snap rounding, restricted to
+// vertices the cut created) removes the sliver and cannot move any input vertex.
+#include <algorithm>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "meshbits/boolean.hpp"
+
+namespace meshbits {
+namespace {
+
+constexpr uint32_t kDead = UINT32_MAX;
+uint64_t edge_key(uint32_t a, uint32_t b) { return uint64_t{a} << 32 | b; }
+
+Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3d cross(const Vec3d& a, const Vec3d& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double length_squared(const Vec3d& a, const Vec3d& b) {
+  const Vec3d d = sub(a, b);
+  return dot(d, d);
+}
+
+struct Editor {
+  SolidMesh& s;
+  const PositionSet* fixed;
+  std::unordered_map<uint64_t, uint32_t> edge_face;  // directed edge -> triangle
+  std::vector<std::vector<uint32_t>> vertex_faces;   // live triangles around each vertex
+
+  Vec3d p(uint32_t v) const { return s.vertex(v); }
+  uint32_t* tri(uint32_t t) { return &s.triangles[3 * size_t{t}]; }
+  bool alive(uint32_t t) const { return s.triangles[3 * size_t{t}] != kDead; }
+  bool is_fixed(uint32_t v) const { return fixed != nullptr && fixed->contains(p(v)); }
+  bool degenerate(uint32_t t) {
+    const uint32_t* v = tri(t);
+    return is_degenerate_triangle(p(v[0]), p(v[1]), p(v[2]));
+  }
+
+  void build() {
+    edge_face.clear();
+    edge_face.reserve(s.triangles.size());
+    vertex_faces.assign(s.vertex_count(), {});
+    for (uint32_t t = 0; t < s.triangle_count(); ++t)
+      if (alive(t)) {
+        link(t);
+        for (int k = 0; k < 3; ++k) vertex_faces[tri(t)[k]].push_back(t);
+      }
+  }
+  bool has_edge(uint32_t a, uint32_t b) const { return edge_face.count(edge_key(a, b)) || edge_face.count(edge_key(b, a)); }
+  void unlink(uint32_t t) {
+    for (int k = 0; k < 3; ++k) edge_face.erase(edge_key(tri(t)[k], tri(t)[(k + 1) % 3]));
+  }
+  void link(uint32_t t) {
+    for (int k = 0; k < 3; ++k) edge_face[edge_key(tri(t)[k], tri(t)[(k + 1) % 3])] = t;
+  }
+  void drop_face(uint32_t v, uint32_t t) {
+    auto& f = vertex_faces[v];
+    f.erase(std::remove(f.begin(), f.end(), t), f.end());
+  }
+
+  // Triangle t = (B, P, Q) with B on segment PQ: flip PQ with the neighbour (Q, P, D).
+  bool flip(uint32_t t, int k) {
+    const uint32_t B = tri(t)[k], P = tri(t)[(k + 1) % 3], Q = tri(t)[(k + 2) % 3];
+    auto it = edge_face.find(edge_key(Q, P));
+    if (it == edge_face.end()) return false;
+    const uint32_t n = it->second;
+    uint32_t D = kDead;
+    for (int j = 0; j < 3; ++j)
+      if (tri(n)[j] != P && tri(n)[j] != Q) D = tri(n)[j];
+    if (D == kDead || D == B || has_edge(B, D)) return false;
+    if (is_degenerate_triangle(p(B), p(P), p(D)) || is_degenerate_triangle(p(B), p(D), p(Q))) return false;
+    unlink(t);
+    unlink(n);
+    tri(t)[0] = B, tri(t)[1] = P, tri(t)[2] = D;
+    tri(n)[0] = B, tri(n)[1] = D, tri(n)[2] = Q;
+    // The new faces lie in the neighbour's plane: they inherit its flag.
+    s.interior[t] = s.interior[n];
+    link(t);
+    link(n);
+    drop_face(Q, t);
+    drop_face(P, n);
+    vertex_faces[B].push_back(n);
+    vertex_faces[D].push_back(t);
+    return true;
+  }
+
+  // Merges B into A along edge A-B; A keeps its position. Refused (false) when the link condition
+  // fails, when B would move but is fixed, or when a triangle around B would flip or degenerate.
+  bool collapse(uint32_t A, uint32_t B) {
+    auto ab = edge_face.find(edge_key(A, B)), ba = edge_face.find(edge_key(B, A));
+    if (ab == edge_face.end() || ba == edge_face.end()) return false;
+    const uint32_t t = ab->second, n = ba->second;
+    auto third = [&](uint32_t f) {
+      for (int j = 0; j < 3; ++j)
+        if (tri(f)[j] != A && tri(f)[j] != B) return tri(f)[j];
+      return kDead;
+    };
+    const uint32_t X = third(t), Y = third(n);
+    if (X == kDead || Y == kDead || X == Y) return false;
+    // Link condition: the only common neighbours of A and B are X and Y.
+    auto neighbours = [&](uint32_t v) {
+      std::vector<uint32_t> r;
+      for (uint32_t f : vertex_faces[v])
+        for (int j = 0; j < 3; ++j)
+          if (tri(f)[j] != v) r.push_back(tri(f)[j]);
+      std::sort(r.begin(), r.end());
+      r.erase(std::unique(r.begin(), r.end()), r.end());
+      return r;
+    };
+    const std::vector<uint32_t> na = neighbours(A), nb = neighbours(B);
+    std::vector<uint32_t> common;
+    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
+    if (common != std::vector<uint32_t>{std::min(X, Y), std::max(X, Y)}) return false;
+    std::vector<uint32_t> moved;
+    for (uint32_t f : vertex_faces[B])
+      if (f != t && f != n) moved.push_back(f);
+    if (p(A) != p(B)) {
+      if (is_fixed(B)) return false;
+      for (uint32_t f : moved) {
+        Vec3d q[3], r[3];
+        for (int j = 0; j < 3; ++j) {
+          q[j] = p(tri(f)[j]);
+          r[j] = tri(f)[j] == B ? p(A) : q[j];
+        }
+        if (is_degenerate_triangle(r[0], r[1], r[2])) return false;
+        if (dot(cross(sub(q[1], q[0]), sub(q[2], q[0])), cross(sub(r[1], r[0]), sub(r[2], r[0]))) <= 0) return false;
+      }
+    }
+    unlink(t);
+    unlink(n);
+    for (uint32_t f : moved) unlink(f);
+    drop_face(X, t);
+    drop_face(Y, n);
+    drop_face(A, t);
+    drop_face(A, n);
+    tri(t)[0] = tri(t)[1] = tri(t)[2] = kDead;
+    tri(n)[0] = tri(n)[1] = tri(n)[2] = kDead;
+    for (uint32_t f : moved) {
+      for (int j = 0; j < 3; ++j)
+        if (tri(f)[j] == B) tri(f)[j] = A;
+      link(f);
+      vertex_faces[A].push_back(f);
+    }
+    vertex_faces[B].clear();
+    return true;
+  }
+
+  // Collapses edge a-b keeping the fixed end, or else the end with the smaller position (the same
+  // choice on both sides of a cut, whose pieces share these vertices), or else the other one.
+  bool collapse_edge(uint32_t a, uint32_t b) {
+    const bool fa = is_fixed(a), fb = is_fixed(b);
+    const bool same = p(a) == p(b);
+    if (fa && fb && !same) return false;
+    uint32_t keep = a, drop = b;
+    if (fb && !fa) std::swap(keep, drop);
+    else if (fa == fb && p(b) < p(a)) std::swap(keep, drop);
+    if (collapse(keep, drop)) return true;
+    return (same || !(fa || fb)) && collapse(drop, keep);
+  }
+
+  // One attempt on a degenerate triangle; true if the mesh changed.
+  bool fix(uint32_t t) {
+    const uint32_t* v = tri(t);
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = v[k], b = v[(k + 1) % 3];
+      if (p(a) == p(b)) return collapse_edge(a, b);
+    }
+    // Collinear, distinct: the middle vertex is the one where the other two lie on opposite sides.
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d m = p(v[k]), a = p(v[(k + 1) % 3]), b = p(v[(k + 2) % 3]);
+      if (dot(sub(a, m), sub(b, m)) < 0) return flip(t, k);
+    }
+    return false;
+  }
+
+  // Removes zero-area triangles; true if the mesh changed.
+  bool fix_degenerate() {
+    bool changed = false;
+    for (uint32_t t = 0; t < s.triangle_count(); ++t)
+      if (alive(t) && degenerate(t)) changed |= fix(t);
+    return changed;
+  }
+  size_t degenerate_count() {
+    size_t n = 0;
+    for (uint32_t t = 0; t < s.triangle_count(); ++t) n += alive(t) && degenerate(t);
+    return n;
+  }
+
+  // Collapses the given edges, shortest first (ties by vertex numbers: deterministic); returns the
+  // number collapsed. An edge whose ends were merged or removed meanwhile is skipped.
+  size_t collapse_edges(std::vector<std::pair<uint32_t, uint32_t>> edges) {
+    std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> by_length;
+    for (auto [a, b] : edges) by_length.push_back({length_squared(p(a), p(b)), {std::min(a, b), std::max(a, b)}});
+    std::sort(by_length.begin(), by_length.end());
+    by_length.erase(std::unique(by_length.begin(), by_length.end()), by_length.end());
+    size_t done = 0;
+    for (const auto& [len2, e] : by_length)
+      if (!vertex_faces[e.first].empty() && !vertex_faces[e.second].empty() && has_edge(e.first, e.second))
+        done += collapse_edge(e.first, e.second);
+    return done;
+  }
+
+  // Edges of the live triangles `faces` no longer than `max_length` with an end that may move.
+  std::vector<std::pair<uint32_t, uint32_t>> short_edges(const std::vector<uint32_t>& faces, double max_length) {
+    std::vector<std::pair<uint32_t, uint32_t>> r;
+    const double max2 = max_length * max_length;
+    for (uint32_t t : faces) {
+      if (!alive(t)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = tri(t)[k], b = tri(t)[(k + 1) % 3];
+        if (length_squared(p(a), p(b)) <= max2 && (!is_fixed(a) || !is_fixed(b))) r.emplace_back(a, b);
+      }
+    }
+    return r;
+  }
+
+  // The live triangles and the vertices still used, in canonicalize() order.
+  SolidMesh compact() const {
+    SolidMesh out;
+    std::vector<uint32_t> remap(s.vertex_count(), kDead);
+    for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+      if (s.triangles[3 * size_t{t}] == kDead) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = s.triangles[3 * size_t{t} + k];
+        if (remap[v] == kDead) {
+          remap[v] = static_cast<uint32_t>(out.vertex_count());
+          out.positions.insert(out.positions.end(), {s.positions[3 * size_t{v}], s.positions[3 * size_t{v} + 1],
+                                                     s.positions[3 * size_t{v} + 2]});
+        }
+        out.triangles.push_back(remap[v]);
+      }
+      out.interior.push_back(s.interior[t]);
+    }
+    canonicalize(out);
+    return out;
+  }
+};
+
+Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view what, const RepairOptions& options) {
+  SolidMesh s = solid;
+  if (to_float)
+    for (double& c : s.positions) {
+      const float f[1] = {static_cast<float>(c)};  // through memory: see STYLE.md (GCC 12.2 SLP)
+      c = double{f[0]};
+    }
+  if (s.interior.empty()) s.interior.assign(s.triangle_count(), 0);
+  Editor e{s, options.fixed, {}, {}};
+  e.build();
+  std::vector<uint32_t> all(s.triangle_count());
+  for (uint32_t t = 0; t < s.triangle_count(); ++t) all[t] = t;
+  for (int pass = 0; pass < 16; ++pass) {
+    bool changed = e.fix_degenerate();
+    if (options.snap_length > 0) {
+      // Strictly shorter than the snap length.
+      auto edges = e.short_edges(all, std::nextafter(options.snap_length, 0.0));
+      changed |= e.collapse_edges(std::move(edges)) != 0;
+    }
+    if (!changed) break;
+  }
+  if (const size_t left = e.degenerate_count(); left != 0)
+    return Error{Status::kUnsupported,
+                 std::string(what).append(": ").append(to_float ? "rounding to float32 leaves " : "the cut leaves ")
+                     .append(std::to_string(left))
+                     .append(" zero-area triangles that no flip or collapse removes (keep the double-precision "
+                             "fragment, or move the cutter slightly)")};
+  return e.compact();
+}
+
+}  // namespace
+
+Result<SolidMesh> round_solid_to_float(const SolidMesh& solid, std::string_view what, const RepairOptions& options) {
+  return clean(solid, true, what, options);
+}
+
+Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, std::string_view what,
+                                              const RepairOptions& options) {
+  return clean(solid, false, what, options);
+}
+
+Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_view what,
+                                            const RepairOptions& options, size_t* repaired) {
+  const double max_length = options.max_repair_length > 0 ? options.max_repair_length : 64 * options.snap_length;
+  SolidMesh s = solid;
+  if (s.interior.empty()) s.interior.assign(s.triangle_count(), 0);
+  size_t collapsed = 0;
+  for (int round = 0;; ++round) {
+    auto pairs = find_self_intersections(s, options.fixed);
+    if (!pairs) return Error{pairs.status(), std::string(what).append(": ").append(pairs.error().message)};
+    if (pairs->empty()) break;
+    size_t done = 0;
+    if (round < 8) {
+      std::vector<uint32_t> faces;
+      for (auto [a, b] : *pairs) faces.insert(faces.end(), {a, b});
+      Editor e{s, options.fixed, {}, {}};
+      e.build();
+      done = e.collapse_edges(e.short_edges(faces, max_length));
+      while (e.fix_degenerate()) {
+      }
+      if (done != 0 && e.degenerate_count() == 0) s = e.compact();
+      else done = 0;
+    }
+    if (done == 0)
+      return Error{Status::kUnsupported,
+                   std::string(what).append(": ").append(std::to_string(pairs->size()))
+                       .append(" pairs of triangles intersect after rounding and no edge collapse up to ")
+                       .append(std::to_string(max_length))
+                       .append(" removes them (move or reshape the cutter slightly)")};
+    collapsed += done;
+  }
+  if (repaired) *repaired = collapsed;
+  return s;
+}
+
+}  // namespace meshbits

@@ -143,44 +143,71 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const
                                                                           const PositionSet* fixed) {
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
   try {
-    SurfaceMesh sm;
-    if (!to_surface_mesh(solid, sm)) return invalid("mesh", "has a non-manifold edge", "repair the mesh");
     std::vector<std::pair<FaceIndex, FaceIndex>> found;
-    if (fixed == nullptr) {
-      PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
-    } else {
+    std::vector<uint32_t> face_of;  // face of `sm` -> triangle of `solid`
+    SurfaceMesh sm;
+    bool whole = fixed == nullptr;
+    if (!whole) {
       // Suspects: faces with a vertex that is not fixed. Tested: suspects and every face whose box
-      // touches a suspect's (any pair involving a suspect is among them).
+      // touches a suspect's (any pair involving a suspect is among them), as a mesh of their own.
       using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t>;
+      const size_t nt = solid.triangle_count();
       std::vector<uint8_t> is_new(solid.vertex_count());
       for (size_t v = 0; v < solid.vertex_count(); ++v) is_new[v] = !fixed->contains(solid.vertex(v));
-      std::vector<Box> all, suspects;
-      all.reserve(solid.triangle_count());
-      for (uint32_t t = 0; t < solid.triangle_count(); ++t) {
-        CGAL::Bbox_3 b;
+      std::vector<CGAL::Bbox_3> boxes(nt);
+      std::vector<Box> suspects;
+      CGAL::Bbox_3 around;
+      for (uint32_t t = 0; t < nt; ++t) {
         bool suspect = false;
         for (int k = 0; k < 3; ++k) {
           const uint32_t v = solid.triangles[3 * size_t{t} + k];
-          b += CGAL::Bbox_3(solid.positions[3 * v], solid.positions[3 * v + 1], solid.positions[3 * v + 2],
-                            solid.positions[3 * v], solid.positions[3 * v + 1], solid.positions[3 * v + 2]);
+          const double* q = &solid.positions[3 * size_t{v}];
+          boxes[t] += CGAL::Bbox_3(q[0], q[1], q[2], q[0], q[1], q[2]);
           suspect |= is_new[v] != 0;
         }
-        all.emplace_back(b, t);
-        if (suspect) suspects.emplace_back(b, t);
+        if (suspect) {
+          suspects.emplace_back(boxes[t], t);
+          around += boxes[t];
+        }
       }
       if (suspects.empty()) return pairs;
-      std::vector<uint8_t> tested(solid.triangle_count());
+      std::vector<Box> nearby;
+      for (uint32_t t = 0; t < nt; ++t)
+        if (CGAL::do_overlap(boxes[t], around)) nearby.emplace_back(boxes[t], t);
+      std::vector<uint8_t> tested(nt);
       for (const Box& b : suspects) tested[b.info()] = 1;
-      CGAL::box_intersection_d(suspects.begin(), suspects.end(), all.begin(), all.end(),
+      CGAL::box_intersection_d(suspects.begin(), suspects.end(), nearby.begin(), nearby.end(),
                                [&](const Box& a, const Box& b) { tested[a.info()] = tested[b.info()] = 1; });
-      std::vector<FaceIndex> range;
-      for (uint32_t t = 0; t < solid.triangle_count(); ++t)
-        if (tested[t]) range.push_back(FaceIndex(t));
-      PMP::self_intersections<CGAL::Sequential_tag>(range, sm, std::back_inserter(found));
+      std::vector<uint32_t> vertex_of(solid.vertex_count(), UINT32_MAX);
+      for (uint32_t t = 0; t < nt && !whole; ++t) {
+        if (!tested[t]) continue;
+        VertexIndex v[3];
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t i = solid.triangles[3 * size_t{t} + k];
+          if (vertex_of[i] == UINT32_MAX) {
+            const double* q = &solid.positions[3 * size_t{i}];
+            vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
+          }
+          v[k] = VertexIndex(vertex_of[i]);
+        }
+        // A subset of a manifold mesh can still be one Surface_mesh cannot hold (two fans meeting
+        // at a vertex, added in an unlucky order): then test the whole mesh instead.
+        if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face()) whole = true;
+        face_of.push_back(t);
+      }
     }
+    if (whole) {
+      sm.clear();
+      face_of.clear();
+      if (!to_surface_mesh(solid, sm)) return invalid("mesh", "has a non-manifold edge", "repair the mesh");
+    }
+    PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
     pairs.reserve(found.size());
-    for (const auto& [a, b] : found)
-      pairs.emplace_back(std::min<uint32_t>(a.idx(), b.idx()), std::max<uint32_t>(a.idx(), b.idx()));
+    for (const auto& [fa, fb] : found) {
+      uint32_t a = static_cast<uint32_t>(fa.idx()), b = static_cast<uint32_t>(fb.idx());
+      if (!face_of.empty()) a = face_of[a], b = face_of[b];
+      pairs.emplace_back(std::min(a, b), std::max(a, b));
+    }
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 // edges a few ulps long; rounding can turn the slivers around them inside out so that they pierce
 // a neighbour. Merging the ends of such an edge (the snap step of snap rounding, restricted to
 // vertices the cut created) removes the sliver and cannot move any input vertex.
+#include <cmath>
 #include <algorithm>
 #include <string>
 #include <unordered_map>
@@ -17,7 +18,6 @@ namespace meshbits {
 namespace {
 
 constexpr uint32_t kDead = UINT32_MAX;
-uint64_t edge_key(uint32_t a, uint32_t b) { return uint64_t{a} << 32 | b; }
 
 Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3d cross(const Vec3d& a, const Vec3d& b) {
@@ -32,12 +32,17 @@ double length_squared(const Vec3d& a, const Vec3d& b) {
 struct Editor {
   SolidMesh& s;
   const PositionSet* fixed;
-  std::unordered_map<uint64_t, uint32_t> edge_face;  // directed edge -> triangle
-  std::vector<std::vector<uint32_t>> vertex_faces;   // live triangles around each vertex
+  // Triangles around each vertex: a CSR built once (O(n), no hashing), plus the few vertices that
+  // gained triangles through an edit. Entries are filtered on read (a triangle is around v while
+  // it is alive and uses v), so losing a triangle needs no update.
+  std::vector<uint32_t> start_, faces_;
+  std::unordered_map<uint32_t, std::vector<uint32_t>> gained_;
 
   Vec3d p(uint32_t v) const { return s.vertex(v); }
   uint32_t* tri(uint32_t t) { return &s.triangles[3 * size_t{t}]; }
+  const uint32_t* tri(uint32_t t) const { return &s.triangles[3 * size_t{t}]; }
   bool alive(uint32_t t) const { return s.triangles[3 * size_t{t}] != kDead; }
+  bool uses(uint32_t t, uint32_t v) const { return alive(t) && (tri(t)[0] == v || tri(t)[1] == v || tri(t)[2] == v); }
   bool is_fixed(uint32_t v) const { return fixed != nullptr && fixed->contains(p(v)); }
   bool degenerate(uint32_t t) {
     const uint32_t* v = tri(t);
@@ -45,59 +50,74 @@ struct Editor {
   }
 
   void build() {
-    edge_face.clear();
-    edge_face.reserve(s.triangles.size());
-    vertex_faces.assign(s.vertex_count(), {});
-    for (uint32_t t = 0; t < s.triangle_count(); ++t)
-      if (alive(t)) {
-        link(t);
-        for (int k = 0; k < 3; ++k) vertex_faces[tri(t)[k]].push_back(t);
-      }
+    const size_t nv = s.vertex_count(), nt = s.triangle_count();
+    start_.assign(nv + 1, 0);
+    for (uint32_t v : s.triangles)
+      if (v != kDead) ++start_[v + 1];
+    for (size_t v = 0; v < nv; ++v) start_[v + 1] += start_[v];
+    faces_.assign(start_[nv], 0);
+    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (uint32_t t = 0; t < nt; ++t)
+      if (alive(t))
+        for (int k = 0; k < 3; ++k) faces_[fill[tri(t)[k]]++] = t;
+    gained_.clear();
   }
-  bool has_edge(uint32_t a, uint32_t b) const { return edge_face.count(edge_key(a, b)) || edge_face.count(edge_key(b, a)); }
-  void unlink(uint32_t t) {
-    for (int k = 0; k < 3; ++k) edge_face.erase(edge_key(tri(t)[k], tri(t)[(k + 1) % 3]));
+  std::vector<uint32_t> faces_of(uint32_t v) const {
+    std::vector<uint32_t> r;
+    auto it = gained_.find(v);
+    if (it != gained_.end()) {
+      for (uint32_t f : it->second)
+        if (uses(f, v)) r.push_back(f);
+    } else {
+      for (uint32_t i = start_[v]; i < start_[v + 1]; ++i)
+        if (uses(faces_[i], v)) r.push_back(faces_[i]);
+    }
+    return r;
   }
-  void link(uint32_t t) {
-    for (int k = 0; k < 3; ++k) edge_face[edge_key(tri(t)[k], tri(t)[(k + 1) % 3])] = t;
+  void gain(uint32_t v, uint32_t t) {
+    auto it = gained_.find(v);
+    if (it == gained_.end()) it = gained_.emplace(v, faces_of(v)).first;
+    it->second.push_back(t);
   }
-  void drop_face(uint32_t v, uint32_t t) {
-    auto& f = vertex_faces[v];
-    f.erase(std::remove(f.begin(), f.end(), t), f.end());
+  // The live triangle with directed edge a -> b, or kDead.
+  uint32_t face_with_edge(uint32_t a, uint32_t b) const {
+    for (uint32_t f : faces_of(a))
+      for (int k = 0; k < 3; ++k)
+        if (tri(f)[k] == a && tri(f)[(k + 1) % 3] == b) return f;
+    return kDead;
   }
+  bool has_edge(uint32_t a, uint32_t b) const { return face_with_edge(a, b) != kDead || face_with_edge(b, a) != kDead; }
 
   // Triangle t = (B, P, Q) with B on segment PQ: flip PQ with the neighbour (Q, P, D).
   bool flip(uint32_t t, int k) {
     const uint32_t B = tri(t)[k], P = tri(t)[(k + 1) % 3], Q = tri(t)[(k + 2) % 3];
-    auto it = edge_face.find(edge_key(Q, P));
-    if (it == edge_face.end()) return false;
-    const uint32_t n = it->second;
+    const uint32_t n = face_with_edge(Q, P);
+    if (n == kDead) return false;
     uint32_t D = kDead;
     for (int j = 0; j < 3; ++j)
       if (tri(n)[j] != P && tri(n)[j] != Q) D = tri(n)[j];
     if (D == kDead || D == B || has_edge(B, D)) return false;
     if (is_degenerate_triangle(p(B), p(P), p(D)) || is_degenerate_triangle(p(B), p(D), p(Q))) return false;
-    unlink(t);
-    unlink(n);
+    // When B is near (not on) PQ the new faces bend the neighbour's surface to pass through B:
+    // refuse if that turns either of them over.
+    const Vec3d normal = cross(sub(p(P), p(Q)), sub(p(D), p(Q)));
+    if (dot(normal, cross(sub(p(P), p(B)), sub(p(D), p(B)))) <= 0 ||
+        dot(normal, cross(sub(p(D), p(B)), sub(p(Q), p(B)))) <= 0)
+      return false;
     tri(t)[0] = B, tri(t)[1] = P, tri(t)[2] = D;
     tri(n)[0] = B, tri(n)[1] = D, tri(n)[2] = Q;
     // The new faces lie in the neighbour's plane: they inherit its flag.
     s.interior[t] = s.interior[n];
-    link(t);
-    link(n);
-    drop_face(Q, t);
-    drop_face(P, n);
-    vertex_faces[B].push_back(n);
-    vertex_faces[D].push_back(t);
+    gain(B, n);
+    gain(D, t);
     return true;
   }
 
   // Merges B into A along edge A-B; A keeps its position. Refused (false) when the link condition
   // fails, when B would move but is fixed, or when a triangle around B would flip or degenerate.
   bool collapse(uint32_t A, uint32_t B) {
-    auto ab = edge_face.find(edge_key(A, B)), ba = edge_face.find(edge_key(B, A));
-    if (ab == edge_face.end() || ba == edge_face.end()) return false;
-    const uint32_t t = ab->second, n = ba->second;
+    const uint32_t t = face_with_edge(A, B), n = face_with_edge(B, A);
+    if (t == kDead || n == kDead) return false;
     auto third = [&](uint32_t f) {
       for (int j = 0; j < 3; ++j)
         if (tri(f)[j] != A && tri(f)[j] != B) return tri(f)[j];
@@ -108,7 +128,7 @@ struct Editor {
     // Link condition: the only common neighbours of A and B are X and Y.
     auto neighbours = [&](uint32_t v) {
       std::vector<uint32_t> r;
-      for (uint32_t f : vertex_faces[v])
+      for (uint32_t f : faces_of(v))
         for (int j = 0; j < 3; ++j)
           if (tri(f)[j] != v) r.push_back(tri(f)[j]);
       std::sort(r.begin(), r.end());
@@ -120,7 +140,7 @@ struct Editor {
     std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
     if (common != std::vector<uint32_t>{std::min(X, Y), std::max(X, Y)}) return false;
     std::vector<uint32_t> moved;
-    for (uint32_t f : vertex_faces[B])
+    for (uint32_t f : faces_of(B))
       if (f != t && f != n) moved.push_back(f);
     if (p(A) != p(B)) {
       if (is_fixed(B)) return false;
@@ -134,22 +154,13 @@ struct Editor {
         if (dot(cross(sub(q[1], q[0]), sub(q[2], q[0])), cross(sub(r[1], r[0]), sub(r[2], r[0]))) <= 0) return false;
       }
     }
-    unlink(t);
-    unlink(n);
-    for (uint32_t f : moved) unlink(f);
-    drop_face(X, t);
-    drop_face(Y, n);
-    drop_face(A, t);
-    drop_face(A, n);
     tri(t)[0] = tri(t)[1] = tri(t)[2] = kDead;
     tri(n)[0] = tri(n)[1] = tri(n)[2] = kDead;
     for (uint32_t f : moved) {
       for (int j = 0; j < 3; ++j)
         if (tri(f)[j] == B) tri(f)[j] = A;
-      link(f);
-      vertex_faces[A].push_back(f);
+      gain(A, f);
     }
-    vertex_faces[B].clear();
     return true;
   }
 
@@ -188,6 +199,18 @@ struct Editor {
       if (alive(t) && degenerate(t)) changed |= fix(t);
     return changed;
   }
+  // True when a live triangle has an edge at most `max_length` long with an end that may move.
+  bool any_edge_shorter(double max_length) {
+    const double max2 = max_length * max_length;
+    for (uint32_t t = 0; t < s.triangle_count(); ++t) {
+      if (!alive(t)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = tri(t)[k], b = tri(t)[(k + 1) % 3];
+        if (length_squared(p(a), p(b)) <= max2 && (!is_fixed(a) || !is_fixed(b))) return true;
+      }
+    }
+    return false;
+  }
   size_t degenerate_count() {
     size_t n = 0;
     for (uint32_t t = 0; t < s.triangle_count(); ++t) n += alive(t) && degenerate(t);
@@ -203,7 +226,7 @@ struct Editor {
     by_length.erase(std::unique(by_length.begin(), by_length.end()), by_length.end());
     size_t done = 0;
     for (const auto& [len2, e] : by_length)
-      if (!vertex_faces[e.first].empty() && !vertex_faces[e.second].empty() && has_edge(e.first, e.second))
+      if (has_edge(e.first, e.second))
         done += collapse_edge(e.first, e.second);
     return done;
   }
@@ -220,6 +243,38 @@ struct Editor {
       }
     }
     return r;
+  }
+
+  // Index of the vertex opposite the longest edge of t, and its distance to that edge.
+  std::pair<int, double> apex(uint32_t t) const {
+    const uint32_t* v = tri(t);
+    int k = 0;
+    double longest = -1;
+    for (int j = 0; j < 3; ++j) {
+      const double l = length_squared(p(v[(j + 1) % 3]), p(v[(j + 2) % 3]));
+      if (l > longest) longest = l, k = j;
+    }
+    const Vec3d n = cross(sub(p(v[1]), p(v[0])), sub(p(v[2]), p(v[0])));
+    return {k, std::sqrt(dot(n, n) / longest)};
+  }
+  // Caps: live triangles of `faces` whose apex lies within `max_height` of the opposite (longest)
+  // edge but not on it. Rounding turns them over as easily as slivers with a short edge.
+  std::vector<uint32_t> caps(const std::vector<uint32_t>& faces, double max_height) {
+    std::vector<uint32_t> r;
+    for (uint32_t t : faces)
+      if (alive(t) && !degenerate(t) && apex(t).second < max_height) r.push_back(t);
+    return r;
+  }
+  // Flips the long edge of each cap with its neighbour (no vertex moves; the neighbour's surface
+  // moves by at most the cap's height). Returns the number flipped.
+  size_t flip_caps(const std::vector<uint32_t>& faces, double max_height) {
+    size_t done = 0;
+    for (uint32_t t : faces)
+      if (alive(t) && !degenerate(t)) {
+        const auto [k, h] = apex(t);
+        if (h < max_height) done += flip(t, k);
+      }
+    return done;
   }
 
   // The live triangles and the vertices still used, in canonicalize() order.
@@ -252,17 +307,25 @@ Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view 
       c = double{f[0]};
     }
   if (s.interior.empty()) s.interior.assign(s.triangle_count(), 0);
-  Editor e{s, options.fixed, {}, {}};
-  e.build();
+  // The adjacency (a hash map of 3n directed edges) is built only when something needs fixing:
+  // most pieces have no zero-area triangle and no short edge, and building it would dominate.
+  Editor e{s, options.fixed, {}, {}, {}};
+  bool built = false;
   std::vector<uint32_t> all(s.triangle_count());
   for (uint32_t t = 0; t < s.triangle_count(); ++t) all[t] = t;
+  const double snap = options.snap_length > 0 ? std::nextafter(options.snap_length, 0.0) : 0;  // strictly shorter
   for (int pass = 0; pass < 16; ++pass) {
-    bool changed = e.fix_degenerate();
-    if (options.snap_length > 0) {
-      // Strictly shorter than the snap length.
-      auto edges = e.short_edges(all, std::nextafter(options.snap_length, 0.0));
-      changed |= e.collapse_edges(std::move(edges)) != 0;
+    const bool degenerate = e.degenerate_count() != 0;
+    const bool short_edge = snap > 0 && e.any_edge_shorter(snap);
+    const std::vector<uint32_t> caps = snap > 0 ? e.caps(all, snap) : std::vector<uint32_t>{};
+    if (!degenerate && !short_edge && caps.empty()) break;
+    if (!built) {
+      e.build();
+      built = true;
     }
+    bool changed = degenerate && e.fix_degenerate();
+    if (short_edge) changed |= e.collapse_edges(e.short_edges(all, snap)) != 0;
+    if (!caps.empty()) changed |= e.flip_caps(caps, snap) != 0;
     if (!changed) break;
   }
   if (const size_t left = e.degenerate_count(); left != 0)
@@ -299,9 +362,10 @@ Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_
     if (round < 8) {
       std::vector<uint32_t> faces;
       for (auto [a, b] : *pairs) faces.insert(faces.end(), {a, b});
-      Editor e{s, options.fixed, {}, {}};
+      Editor e{s, options.fixed, {}, {}, {}};
       e.build();
       done = e.collapse_edges(e.short_edges(faces, max_length));
+      done += e.flip_caps(faces, max_length);
       while (e.fix_degenerate()) {
       }
       if (done != 0 && e.degenerate_count() == 0) s = e.compact();

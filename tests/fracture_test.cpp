@@ -521,6 +521,58 @@ TEST(RepairSelfIntersections, CollapsesTheShortEdgeOfAFoldedSliver) {
   EXPECT_NE(refused.error().message.find("pairs of triangles intersect"), std::string::npos);
 }
 
+// Triangle 0 of a cube split 1-to-3 at a point `offset` from the midpoint of its first edge,
+// towards its third vertex (offset > 0, a cap inside the triangle) or away from it (offset < 0:
+// the cap is turned over onto the neighbour across that edge).
+SolidMesh cube_with_cap(double offset) {
+  const SolidMesh cube = solid_from_mesh(gen::cube(2));
+  const auto c = corners(cube, 0);
+  Vec3d n;
+  for (int a = 0; a < 3; ++a) n[a] = (c[0][a] + c[1][a]) / 2 + offset * (c[2][a] - (c[0][a] + c[1][a]) / 2);
+  return split_triangle(cube, 0, n);
+}
+
+TEST(RoundToFloat, FlipsCapsFlatterThanTheSnapLength) {
+  const SolidMesh cube = solid_from_mesh(gen::cube(2));
+  const PositionSet fixed(cube);
+  RepairOptions snap;
+  snap.snap_length = 1e-6;
+  snap.fixed = &fixed;
+  const SolidMesh capped = cube_with_cap(1e-9);
+  ASSERT_TRUE(check_solid(capped, "capped cube").ok());
+  auto r = remove_degenerate_triangles(capped, "capped cube", snap);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->triangle_count(), capped.triangle_count());  // a flip: no vertex removed or moved
+  EXPECT_EQ(r->vertex_count(), capped.vertex_count());
+  EXPECT_TRUE(check_solid(*r, "flipped").ok());
+  // No triangle is left flatter than the snap length.
+  for (size_t t = 0; t < r->triangle_count(); ++t) {
+    const auto q = corners(*r, t);
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d& a = q[k];
+      const Vec3d& b = q[(k + 1) % 3];
+      longest = std::max(longest, std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]));
+    }
+    EXPECT_GT(2 * triangle_area(*r, t) / longest, 1e-6) << "triangle " << t;
+  }
+  EXPECT_NEAR(signed_volume(*r, {0, 0, 0}), signed_volume(capped, {0, 0, 0}), 1e-8);
+  // Turned over onto its neighbour: a self-intersection the repair removes with the same flip.
+  const SolidMesh folded = cube_with_cap(-1e-9);
+  auto pairs = find_self_intersections(folded);
+  ASSERT_TRUE(pairs.ok());
+  ASSERT_FALSE(pairs->empty()) << "the case no longer folds";
+  RepairOptions o;
+  o.fixed = &fixed;
+  o.max_repair_length = 1e-6;
+  size_t repaired = 0;
+  auto fixed_cap = repair_self_intersections(folded, "folded cap", o, &repaired);
+  ASSERT_TRUE(fixed_cap.ok()) << fixed_cap.error().message;
+  EXPECT_GE(repaired, 1u);
+  EXPECT_TRUE(check_solid(*fixed_cap, "repaired cap").ok());
+  for (size_t v = 0; v < cube.vertex_count(); ++v) EXPECT_TRUE(has_position(*fixed_cap, cube.vertex(v)));
+}
+
 std::vector<SolidMesh> six_cutters(const SolidMesh& mesh) {
   const Box3 box = bounds(mesh);
   std::vector<SolidMesh> cutters = {

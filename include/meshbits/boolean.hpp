@@ -71,7 +71,8 @@ struct RepairOptions {
 // options.snap_length (including those whose ends now coincide) are collapsed when the link
 // condition allows and no neighbouring triangle flips or degenerates; a zero-area triangle whose
 // middle vertex lies on its long edge is flipped with its neighbour across that edge (the two new
-// triangles cover exactly the neighbour's old area). The result is closed and consistently
+// triangles cover exactly the neighbour's old area), and so is a "cap" whose apex lies within
+// options.snap_length of its long edge (the neighbour's surface then bends by at most that). The result is closed and consistently
 // oriented; its volume differs from the input's by at most ~snap_length x the collapsed edges'
 // neighbourhood area; fixed positions (and so the input mesh's vertices) stay bit-exact.
 // Errors: kUnsupported when a zero-area triangle cannot be removed this way. It does NOT test
@@ -97,8 +98,8 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const
 
 // Removes self-intersections of a cut piece (after rounding) by collapsing, shortest first, the
 // edges of the intersecting triangles that are at most options.max_repair_length long and have an
-// end that is not fixed, with the checks of round_solid_to_float(); repeats the test until none is
-// left (at most 8 rounds). The kept end never moves, so fixed vertices stay bit-exact.
+// end that is not fixed, and flipping those that are caps of at most that height, with the checks
+// of round_solid_to_float(); repeats the test until none is left (at most 8 rounds). The kept end never moves, so fixed vertices stay bit-exact.
 // `repaired` (optional) receives the number of collapsed edges.
 // Errors: kUnsupported naming `what` and the number of pairs left when the collapses run out.
 // Cost: one find_self_intersections(solid, options.fixed) per round.

@@ -39,9 +39,9 @@ struct FractureOptions {
   // still intersects itself is an error. Only faces with a vertex the cuts created are tested:
   // O(k log n) per fragment for k such faces.
   bool repair_self_intersections = true;
-  // check_solid() every output fragment (catches a self-intersection created by rounding, i.e.
-  // two surfaces of one fragment closer than half a float32 ulp). Costs about one
-  // self-intersection test of the whole output.
+  // check_solid() every output fragment over all of its faces (repair_self_intersections
+  // already tests every face a cut created, which suffices for valid input; this also catches
+  // input that was not checked). Costs about one self-intersection test of the whole output.
   bool check_fragments = false;
 };
 
@@ -62,12 +62,20 @@ struct FractureOptions {
 // interior = 1, faces from the mesh keep mesh.interior (0 if empty). Cuts are computed in double;
 // with options.round_to_float (default) every output coordinate is a float32 value (new vertices
 // moved by <= half an ulp) and no triangle has zero area; mesh_from_solid() then writes them
-// exactly. Vertices and triangles of each fragment are in canonicalize() order.
+// exactly. Edges shorter than options.snap_length that a cut created are collapsed after every
+// split and after rounding, and with options.repair_self_intersections (default) no fragment
+// intersects itself: a fragment that cannot be repaired is an error, never returned. Fragments
+// that share a cut face share its vertices except where one side's repair collapsed an edge the
+// other side kept (then they differ by less than the snap length). Vertices and triangles of each
+// fragment are in canonicalize() order.
 // Errors: kInvalidMesh when the input is not a closed solid (open meshes such as the Stanford bunny
 // are refused: fill their holes first) or a cutter is not (named "cutter i"); kInvalidArgument for a
 // cutter whose bounding box misses the mesh's (it would cut nothing); kUnsupported when a cut would
-// leave a non-manifold piece. Parallel across fragments (TBB) above options.parallel_min_triangles.
-// Cost: one split per (fragment, touching cutter) pair.
+// leave a non-manifold piece or a fragment keeps a self-intersection no short-edge collapse
+// removes (move the cutter slightly). Parallel across fragments (TBB) above
+// options.parallel_min_triangles.
+// Cost: one split per (fragment, touching cutter) pair, plus per fragment a self-intersection
+// test of the faces the cuts created (O(k log n)).
 Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const SolidMesh> cutters,
                                         const FractureOptions& options = {});
 

@@ -317,7 +317,10 @@ Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view 
   for (int pass = 0; pass < 16; ++pass) {
     const bool degenerate = e.degenerate_count() != 0;
     const bool short_edge = snap > 0 && e.any_edge_shorter(snap);
-    const std::vector<uint32_t> caps = snap > 0 ? e.caps(all, snap) : std::vector<uint32_t>{};
+    // Caps are flipped only after rounding to float32: between cuts, bending a neighbour by up to the
+    // snap length can make a piece the next corefinement rejects (seen: CGAL "Unauthorized
+    // intersections of constraints" on a sphere with two displaced planes sharing an axis).
+    const std::vector<uint32_t> caps = snap > 0 && to_float ? e.caps(all, snap) : std::vector<uint32_t>{};
     if (!degenerate && !short_edge && caps.empty()) break;
     if (!built) {
       e.build();

@@ -538,9 +538,12 @@ TEST(RoundToFloat, FlipsCapsFlatterThanTheSnapLength) {
   RepairOptions snap;
   snap.snap_length = 1e-6;
   snap.fixed = &fixed;
-  const SolidMesh capped = cube_with_cap(1e-9);
+  // Apex ~3e-7 from the edge: a few float32 ulps, so it survives rounding. Only the rounding
+  // pass flips caps (between cuts, remove_degenerate_triangles() leaves them).
+  const SolidMesh capped = round_to_float(cube_with_cap(3e-7));
   ASSERT_TRUE(check_solid(capped, "capped cube").ok());
-  auto r = remove_degenerate_triangles(capped, "capped cube", snap);
+  EXPECT_EQ(remove_degenerate_triangles(capped, "capped cube", snap)->triangle_count(), capped.triangle_count());
+  auto r = round_solid_to_float(capped, "capped cube", snap);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->triangle_count(), capped.triangle_count());  // a flip: no vertex removed or moved
   EXPECT_EQ(r->vertex_count(), capped.vertex_count());
@@ -556,9 +559,9 @@ TEST(RoundToFloat, FlipsCapsFlatterThanTheSnapLength) {
     }
     EXPECT_GT(2 * triangle_area(*r, t) / longest, 1e-6) << "triangle " << t;
   }
-  EXPECT_NEAR(signed_volume(*r, {0, 0, 0}), signed_volume(capped, {0, 0, 0}), 1e-8);
+  EXPECT_NEAR(signed_volume(*r, {0, 0, 0}), signed_volume(capped, {0, 0, 0}), 1e-6);
   // Turned over onto its neighbour: a self-intersection the repair removes with the same flip.
-  const SolidMesh folded = cube_with_cap(-1e-9);
+  const SolidMesh folded = round_to_float(cube_with_cap(-3e-7));
   auto pairs = find_self_intersections(folded);
   ASSERT_TRUE(pairs.ok());
   ASSERT_FALSE(pairs->empty()) << "the case no longer folds";

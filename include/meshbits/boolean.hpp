@@ -81,7 +81,8 @@ Result<SolidMesh> round_solid_to_float(const SolidMesh& solid, std::string_view 
                                        const RepairOptions& options = {});
 
 // The same repair without rounding: removes zero-area triangles (exact test) and collapses edges
-// shorter than options.snap_length. Epick rounds intersection points to double, so a cut of a
+// shorter than options.snap_length (caps are not flipped: between cuts that can bend a piece into
+// one the next corefinement rejects). Epick rounds intersection points to double, so a cut of a
 // piece that an earlier cut produced can yield a few; fracture() runs this after every split,
 // before the next cut (CGAL's corefinement requires non-degenerate input).
 Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, std::string_view what = "fragment",

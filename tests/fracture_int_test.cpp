@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <random>
 #include <set>
 #include <string>
 #include <tuple>
@@ -395,6 +396,80 @@ TEST(RecipeFragments, CrossingDisplacedCracksAreFreeOfSelfIntersectionsOnlyWithS
       EXPECT_GT(intersecting, 0u) << "the case no longer needs snapping";
     }
   }
+}
+
+// A random crack recipe for the unit cube mesh: 2-4 displaced planes (fBm or cellular noise),
+// many of them near axis-aligned or sharing one axis through the centre, the configurations where
+// cuts meet on mesh vertices and edges.
+std::string random_crack_recipe(uint32_t seed) {
+  std::mt19937 rng(seed);
+  auto uniform = [&] { return static_cast<double>(rng()) / 4294967296.0 * 2 - 1; };  // [-1, 1)
+  const char* noise = seed % 2 ? R"({"type":"remap","from":[0,1],"to":[-1,1],"input":{"type":"scale","scale":3,"input":{"type":"worley_f2_f1","seed":%u}}})"
+                               : R"({"type":"fbm","octaves":4,"input":{"type":"scale","scale":2,"input":{"type":"perlin","seed":%u}}})";
+  char buf[512];
+  std::snprintf(buf, sizeof buf, noise, seed);
+  std::string json = std::string(R"({"noises":[)") + buf + R"(],"planes":[)";
+  const uint32_t planes = 2 + seed % 3, axis = seed / 3 % 3;
+  for (uint32_t p = 0; p < planes; ++p) {
+    Vec3d n{uniform(), uniform(), uniform()};
+    if (seed % 2 == 0 || p % 2 == 0) {  // near an axis
+      n = {0.04 * uniform(), 0.04 * uniform(), 0.04 * uniform()};
+      n[rng() % 3] = 1;
+    }
+    if (seed % 3 == 0) n[axis] = 0;  // every plane contains the same axis
+    double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& c : n) c /= len;
+    const Vec3d helper = std::fabs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+    Vec3d t{n[1] * helper[2] - n[2] * helper[1], n[2] * helper[0] - n[0] * helper[2], n[0] * helper[1] - n[1] * helper[0]};
+    len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (double& c : t) c /= len;
+    const Vec3d b{n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]};
+    const double offset = seed % 3 == 0 ? 0.0 : 0.5 * uniform();
+    json += p ? "," : "";
+    json += R"({"corners":[)";
+    const double corner[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+    for (int k = 0; k < 4; ++k) {
+      std::snprintf(buf, sizeof buf, "%s[%.6f,%.6f,%.6f]", k ? "," : "",
+                    n[0] * offset + 2.1 * (corner[k][0] * t[0] + corner[k][1] * b[0]),
+                    n[1] * offset + 2.1 * (corner[k][0] * t[1] + corner[k][1] * b[1]),
+                    n[2] * offset + 2.1 * (corner[k][0] * t[2] + corner[k][1] * b[2]));
+      json += buf;
+    }
+    std::snprintf(buf, sizeof buf, R"(],"quality":%u,"noise":0,"strength":%.4f})", seed % 4 ? 64u : 32u,
+                  0.02 + 0.05 * (uniform() + 1));
+    json += buf;
+  }
+  return json + "]}";
+}
+
+TEST(RecipeFragments, RandomCrackRecipesGiveIntersectionFreeSealedFragments) {
+  // Measured with 300 such recipes per mesh (docs/fragments.md): without snapping about 1 in 9
+  // leaves a self-intersecting fragment; with it none does. Of seeds 0..39, 6, 18, 24 and 33 fail
+  // without snapping (all shared-axis recipes).
+#ifdef MESHBITS_SANITIZE
+  constexpr uint32_t kRecipes = 7;
+#else
+  constexpr uint32_t kRecipes = 16;
+#endif
+  const SolidMesh cube = solid_from_mesh(gen::cube(16));
+  size_t fragments = 0, unsnapped_intersecting = 0;
+  for (uint32_t seed = 0; seed < kRecipes; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Recipe recipe = parse_ok(random_crack_recipe(seed));
+    const auto f = fracture_ok(cube, recipe);
+    ASSERT_GE(f.size(), 2u);
+    expect_sealed_partition(cube, f);
+    fragments += f.size();
+    FractureRecipeOptions raw;
+    raw.fracture.snap_length = -1;
+    raw.fracture.repair_self_intersections = false;
+    for (const SolidMesh& piece : fracture_ok(cube, recipe, raw)) unsnapped_intersecting += !find_self_intersections(piece)->empty();
+  }
+  std::printf("  %u recipes, %zu fragments; without snapping %zu fragments intersect themselves\n", kRecipes, fragments,
+              unsnapped_intersecting);
+#ifndef MESHBITS_SANITIZE
+  EXPECT_GT(unsnapped_intersecting, 0u) << "the recipes no longer exercise snapping";
+#endif
 }
 
 TEST(RecipeFragments, OpenMeshIsRefusedWithAClearMessage) {

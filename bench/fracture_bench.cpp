@@ -9,7 +9,8 @@
 // ms = mean rebuild time, best_ms = best; x_raw = best_ms / raw_ms. Rebuild = fracture() with the input already
 // validated (check_input = false, as when the mesh was checked when the recipe was encoded) and
 // the cutters checked for closedness (they come from the builders, intersection-free by
-// construction: cutters_from_builders = true), fragments rounded to float32.
+// construction: cutters_from_builders = true), fragments rounded to float32, snapped and tested
+// for self-intersection (the 4th argument = 0 turns snapping and the test off, to show their cost).
 // BM_RecipeRebuild: recipe planes on the sphere with and without grid refinement; BM_DecodeAndRebuild:
 // an example recipe end to end (payload, record, frame, mesh check, cutters, fracture).
 #include <benchmark/benchmark.h>
@@ -131,6 +132,11 @@ void BM_Rebuild(benchmark::State& state) {
   options.check_input = false;
   options.cutters_from_builders = true;
   options.threads = static_cast<uint32_t>(state.range(2));
+  const bool safe = state.range(3) != 0;  // 0: no snapping, no self-intersection test and repair
+  if (!safe) {
+    options.snap_length = -1;
+    options.repair_self_intersections = false;
+  }
   const double raw = raw_ms(*mesh, cutters);
   double total = 0, best = 1e300;
   size_t fragments = 0, cutter_triangles = 0;
@@ -156,7 +162,8 @@ void BM_Rebuild(benchmark::State& state) {
   state.counters["fragments"] = static_cast<double>(fragments);
   state.counters["cutter_tris"] = static_cast<double>(cutter_triangles);
   state.SetLabel(std::string(state.range(0) == 0 ? "sphere172k/" : "spot/") + kCutNames[cut] +
-                 (state.range(2) == 1 ? "/1thread" : "/all_threads") + (cut == 3 ? " (raw = first cut only)" : ""));
+                 (state.range(2) == 1 ? "/1thread" : "/all_threads") + (safe ? "" : "/no_snap_no_repair") +
+                 (cut == 3 ? " (raw = first cut only)" : ""));
 }
 
 // The parts of a rebuild, for the sphere and the flat plane: split() alone and the checks.
@@ -301,11 +308,11 @@ void BM_DecodeAndRebuild(benchmark::State& state) {
 BENCHMARK(BM_RecipeRebuild)->ArgsProduct({{0, 1}, {0, 1}, {4, 64}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_DecodeAndRebuild)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_Rebuild)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1}})
-    ->Args({0, 3, 1})
-    ->Args({0, 3, 0})
-    ->Args({1, 3, 1})
-    ->Args({1, 3, 0})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1}, {1, 0}})
+    ->Args({0, 3, 1, 1})
+    ->Args({0, 3, 0, 1})
+    ->Args({1, 3, 1, 1})
+    ->Args({1, 3, 0, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

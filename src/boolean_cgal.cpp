@@ -1,7 +1,10 @@
 // split(), check_solid() and the benchmark baseline on CGAL Polygon_mesh_processing corefinement.
 // This is the only meshbits file that includes CGAL (GPL): replace it to use another engine.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <exception>
+#include <unordered_set>
 #include <string>
 #include <vector>
 
@@ -171,13 +174,49 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const
         }
       }
       if (suspects.empty()) return pairs;
-      std::vector<Box> nearby;
-      for (uint32_t t = 0; t < nt; ++t)
-        if (CGAL::do_overlap(boxes[t], around)) nearby.emplace_back(boxes[t], t);
+      // Faces near a suspect, found with a hash grid of the suspects' boxes (cell = twice their
+      // mean size): a face is tested when its box shares a cell with a suspect's box. A superset
+      // of the box overlaps (the exact test below sorts them out), found in O(n); CGAL's
+      // box_intersection_d took ~40 ms for 10k suspects on a 68k-face piece.
+      double size = 0;
+      for (const Box& b : suspects)
+        size += std::max({b.max_coord(0) - b.min_coord(0), b.max_coord(1) - b.min_coord(1), b.max_coord(2) - b.min_coord(2)});
+      const double cell = std::max(2 * size / static_cast<double>(suspects.size()), 1e-300);
+      std::unordered_set<uint64_t> cells;
+      auto cell_range = [&](const CGAL::Bbox_3& b, std::array<int64_t, 6>& r) {
+        for (int a = 0; a < 3; ++a) {
+          r[a] = static_cast<int64_t>(std::floor((b.min(a) - around.min(a)) / cell));
+          r[3 + a] = static_cast<int64_t>(std::floor((b.max(a) - around.min(a)) / cell));
+        }
+        return (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
+      };
+      auto key = [](int64_t x, int64_t y, int64_t z) {
+        return static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(y) * 0xC2B2AE3D27D4EB4Full ^
+               static_cast<uint64_t>(z) * 0x165667B19E3779F9ull;
+      };
+      constexpr int64_t kMaxCells = 64;  // a face spanning more cells is simply tested
       std::vector<uint8_t> tested(nt);
-      for (const Box& b : suspects) tested[b.info()] = 1;
-      CGAL::box_intersection_d(suspects.begin(), suspects.end(), nearby.begin(), nearby.end(),
-                               [&](const Box& a, const Box& b) { tested[a.info()] = tested[b.info()] = 1; });
+      std::array<int64_t, 6> r{};
+      for (const Box& b : suspects) {
+        tested[b.info()] = 1;
+        if (cell_range(boxes[b.info()], r) > kMaxCells) continue;
+        for (int64_t x = r[0]; x <= r[3]; ++x)
+          for (int64_t y = r[1]; y <= r[4]; ++y)
+            for (int64_t z = r[2]; z <= r[5]; ++z) cells.insert(key(x, y, z));
+      }
+      bool any_huge = false;
+      for (const Box& b : suspects) any_huge |= cell_range(boxes[b.info()], r) > kMaxCells;
+      for (uint32_t t = 0; t < nt; ++t) {
+        if (tested[t] || !CGAL::do_overlap(boxes[t], around)) continue;
+        if (any_huge || cell_range(boxes[t], r) > kMaxCells) {
+          tested[t] = 1;
+          continue;
+        }
+        for (int64_t x = r[0]; x <= r[3] && !tested[t]; ++x)
+          for (int64_t y = r[1]; y <= r[4] && !tested[t]; ++y)
+            for (int64_t z = r[2]; z <= r[5] && !tested[t]; ++z)
+              if (cells.count(key(x, y, z))) tested[t] = 1;
+      }
       std::vector<uint32_t> vertex_of(solid.vertex_count(), UINT32_MAX);
       for (uint32_t t = 0; t < nt && !whole; ++t) {
         if (!tested[t]) continue;

@@ -7,6 +7,7 @@
 // a neighbour. Merging the ends of such an edge (the snap step of snap rounding, restricted to
 // vertices the cut created) removes the sliver and cannot move any input vertex.
 #include <cmath>
+#include <limits>
 #include <algorithm>
 #include <string>
 #include <unordered_map>
@@ -24,9 +25,17 @@ Vec3d cross(const Vec3d& a, const Vec3d& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+// Distance of the vertex opposite the longest edge of triangle abc to that edge.
+double height(const Vec3d& a, const Vec3d& b, const Vec3d& c);
 double length_squared(const Vec3d& a, const Vec3d& b) {
   const Vec3d d = sub(a, b);
   return dot(d, d);
+}
+
+double height(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double longest = std::max({length_squared(a, b), length_squared(b, c), length_squared(c, a)});
+  const Vec3d n = cross(sub(b, a), sub(c, a));
+  return longest > 0 ? std::sqrt(dot(n, n) / longest) : 0;
 }
 
 struct Editor {
@@ -89,7 +98,9 @@ struct Editor {
   bool has_edge(uint32_t a, uint32_t b) const { return face_with_edge(a, b) != kDead || face_with_edge(b, a) != kDead; }
 
   // Triangle t = (B, P, Q) with B on segment PQ: flip PQ with the neighbour (Q, P, D).
-  bool flip(uint32_t t, int k) {
+  // With min_height > 0, refused unless both new triangles are at least that high (so that
+  // flipping a cap never makes another one and flips cannot cycle).
+  bool flip(uint32_t t, int k, double min_height = 0) {
     const uint32_t B = tri(t)[k], P = tri(t)[(k + 1) % 3], Q = tri(t)[(k + 2) % 3];
     const uint32_t n = face_with_edge(Q, P);
     if (n == kDead) return false;
@@ -104,6 +115,7 @@ struct Editor {
     if (dot(normal, cross(sub(p(P), p(B)), sub(p(D), p(B)))) <= 0 ||
         dot(normal, cross(sub(p(D), p(B)), sub(p(Q), p(B)))) <= 0)
       return false;
+    if (min_height > 0 && (height(p(B), p(P), p(D)) < min_height || height(p(B), p(D), p(Q)) < min_height)) return false;
     tri(t)[0] = B, tri(t)[1] = P, tri(t)[2] = D;
     tri(n)[0] = B, tri(n)[1] = D, tri(n)[2] = Q;
     // The new faces lie in the neighbour's plane: they inherit its flag.
@@ -265,14 +277,15 @@ struct Editor {
       if (alive(t) && !degenerate(t) && apex(t).second < max_height) r.push_back(t);
     return r;
   }
-  // Flips the long edge of each cap with its neighbour (no vertex moves; the neighbour's surface
-  // moves by at most the cap's height). Returns the number flipped.
-  size_t flip_caps(const std::vector<uint32_t>& faces, double max_height) {
+  // Flips the long edge of each cap with its neighbour when both new triangles are at least
+  // min_height high (no vertex moves; the neighbour's surface moves by at most the cap's height).
+  // Returns the number flipped.
+  size_t flip_caps(const std::vector<uint32_t>& faces, double max_height, double min_height) {
     size_t done = 0;
     for (uint32_t t : faces)
       if (alive(t) && !degenerate(t)) {
         const auto [k, h] = apex(t);
-        if (h < max_height) done += flip(t, k);
+        if (h < max_height) done += flip(t, k, min_height);
       }
     return done;
   }
@@ -328,7 +341,7 @@ Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view 
     }
     bool changed = degenerate && e.fix_degenerate();
     if (short_edge) changed |= e.collapse_edges(e.short_edges(all, snap)) != 0;
-    if (!caps.empty()) changed |= e.flip_caps(caps, snap) != 0;
+    if (!caps.empty()) changed |= e.flip_caps(caps, snap, snap) != 0;
     if (!changed) break;
   }
   if (const size_t left = e.degenerate_count(); left != 0)
@@ -368,7 +381,8 @@ Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_
       Editor e{s, options.fixed, {}, {}, {}};
       e.build();
       done = e.collapse_edges(e.short_edges(faces, max_length));
-      done += e.flip_caps(faces, max_length);
+      // Here any flip that leaves no triangle flatter than the cap itself will do.
+      done += e.flip_caps(faces, max_length, std::numeric_limits<double>::min());
       while (e.fix_degenerate()) {
       }
       if (done != 0 && e.degenerate_count() == 0) s = e.compact();

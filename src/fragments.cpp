@@ -65,8 +65,11 @@ struct Fracturer {
   }
 
   Result<void> run_all(std::vector<SolidMesh> pieces, size_t first, std::vector<SolidMesh>& out) const {
+    // Work estimate: a split costs about (piece + cutter) triangles, and the cutters are often
+    // larger than the pieces (a 64x64 slab is 8k triangles).
     size_t triangles = 0;
-    for (const SolidMesh& p : pieces) triangles += p.triangle_count();
+    for (const SolidMesh& p : pieces)
+      triangles += p.triangle_count() + (first < cutters.size() ? cutters[first].triangle_count() : 0);
     std::vector<std::vector<SolidMesh>> results(pieces.size());
     std::vector<std::optional<Error>> errors(pieces.size());
     auto one = [&](size_t i) {

@@ -16,8 +16,9 @@ namespace meshbits {
 struct FractureOptions {
   // Worker threads: 0 = TBB's default (all cores), 1 = run on the calling thread only.
   uint32_t threads = 0;
-  // Fragments are split concurrently only when the pieces about to be cut hold at least this many
-  // triangles in total; below it, task overhead outweighs the gain.
+  // Fragments are split concurrently only when the pieces about to be cut, plus the next cutter
+  // once per piece, hold at least this many triangles in total (and finished concurrently when the
+  // fragments do); below it, task overhead outweighs the gain.
   size_t parallel_min_triangles = 20000;
   // check_solid() the input mesh and every cutter before cutting (O(n log n) each; recommended
   // for data from a file). Without it, bad input makes split() fail or produce garbage.

@@ -308,7 +308,7 @@ void BM_DecodeAndRebuild(benchmark::State& state) {
 BENCHMARK(BM_RecipeRebuild)->ArgsProduct({{0, 1}, {0, 1}, {4, 64}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_DecodeAndRebuild)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_Rebuild)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1}, {1, 0}})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1, 0}, {1, 0}})
     ->Args({0, 3, 1, 1})
     ->Args({0, 3, 0, 1})
     ->Args({1, 3, 1, 1})

@@ -193,22 +193,14 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
     SolidMesh& piece = out[i];
     const std::string name = "fragment " + std::to_string(i);
     if (piece.interior.empty()) piece.interior.assign(piece.triangle_count(), 0);
-    if (options.round_to_float) {
-      auto rounded = round_solid_to_float(piece, name, f.repair);
-      if (!rounded) {
-        errors[i] = rounded.error();
-        return;
-      }
-      piece = std::move(rounded).value();
-    }
-    if (options.repair_self_intersections) {
-      auto repaired = repair_self_intersections(piece, name, f.repair);
-      if (!repaired) {
-        errors[i] = repaired.error();
-        return;
-      }
-      piece = std::move(repaired).value();
-    }
+    auto apply = [&](Result<SolidMesh> step) {  // keeps the result, or records the error
+      const bool ok = step.ok();
+      if (ok) piece = std::move(step).value();
+      else errors[i] = step.error();
+      return ok;
+    };
+    if (options.round_to_float && !apply(round_solid_to_float(piece, name, f.repair))) return;
+    if (options.repair_self_intersections && !apply(repair_self_intersections(piece, name, f.repair))) return;
     if (options.check_fragments)
       if (auto ok = check_solid(piece, name); !ok) errors[i] = ok.error();
   };

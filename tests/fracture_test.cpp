@@ -489,6 +489,26 @@ TEST(RoundToFloat, SnapsEdgesShorterThanTheSnapLengthAndNeverMovesFixedVertices)
     EXPECT_TRUE(has_position(s, free_snap->vertex(v)) || has_position(round_to_float(s), free_snap->vertex(v)));
 }
 
+// Repairs `folded` (which must intersect itself) with the vertices of `input` fixed and
+// collapses/flips up to 1e-6; expects an intersection-free solid that keeps every input vertex.
+SolidMesh expect_repaired(const SolidMesh& folded, const SolidMesh& input, const char* what) {
+  auto pairs = find_self_intersections(folded);
+  EXPECT_TRUE(pairs.ok());
+  EXPECT_FALSE(pairs.ok() && pairs->empty()) << what << ": the case no longer folds";
+  const PositionSet fixed(input);
+  RepairOptions o;
+  o.fixed = &fixed;
+  o.max_repair_length = 1e-6;
+  size_t repaired = 0;
+  auto r = repair_self_intersections(folded, what, o, &repaired);
+  EXPECT_TRUE(r.ok()) << r.error().message;
+  if (!r.ok()) return {};
+  EXPECT_GE(repaired, 1u);
+  EXPECT_TRUE(check_solid(*r, what).ok());
+  for (size_t v = 0; v < input.vertex_count(); ++v) EXPECT_TRUE(has_position(*r, input.vertex(v)));
+  return std::move(r).value();
+}
+
 TEST(RepairSelfIntersections, CollapsesTheShortEdgeOfAFoldedSliver) {
   // A new vertex 1e-9 from a cube vertex but just across one edge of the triangle it splits: the
   // sub-triangle on that edge is turned over and overlaps the neighbour (what rounding does to a
@@ -498,21 +518,11 @@ TEST(RepairSelfIntersections, CollapsesTheShortEdgeOfAFoldedSliver) {
   const Vec3d out{c[0][0] + 1e-9 * (c[1][0] - c[2][0]), c[0][1] + 1e-9 * (c[1][1] - c[2][1]),
                   c[0][2] + 1e-9 * (c[1][2] - c[2][2])};
   const SolidMesh folded = split_triangle(cube, 0, out);
-  auto pairs = find_self_intersections(folded);
-  ASSERT_TRUE(pairs.ok());
-  ASSERT_FALSE(pairs->empty()) << "the case no longer folds";
+  EXPECT_FALSE(has_position(expect_repaired(folded, cube, "folded cube"), out));
+  // Nothing short enough to collapse: a clear error, not a silent pass.
   const PositionSet fixed(cube);
   RepairOptions o;
   o.fixed = &fixed;
-  o.max_repair_length = 1e-6;
-  size_t repaired = 0;
-  auto r = repair_self_intersections(folded, "folded cube", o, &repaired);
-  ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_GE(repaired, 1u);
-  EXPECT_TRUE(check_solid(*r, "repaired").ok());
-  EXPECT_FALSE(has_position(*r, out));
-  for (size_t v = 0; v < cube.vertex_count(); ++v) EXPECT_TRUE(has_position(*r, cube.vertex(v)));
-  // Nothing short enough to collapse: a clear error, not a silent pass.
   o.max_repair_length = 1e-12;
   auto refused = repair_self_intersections(folded, "folded cube", o);
   ASSERT_FALSE(refused.ok());
@@ -561,19 +571,7 @@ TEST(RoundToFloat, FlipsCapsFlatterThanTheSnapLength) {
   }
   EXPECT_NEAR(signed_volume(*r, {0, 0, 0}), signed_volume(capped, {0, 0, 0}), 1e-6);
   // Turned over onto its neighbour: a self-intersection the repair removes with the same flip.
-  const SolidMesh folded = round_to_float(cube_with_cap(-3e-7));
-  auto pairs = find_self_intersections(folded);
-  ASSERT_TRUE(pairs.ok());
-  ASSERT_FALSE(pairs->empty()) << "the case no longer folds";
-  RepairOptions o;
-  o.fixed = &fixed;
-  o.max_repair_length = 1e-6;
-  size_t repaired = 0;
-  auto fixed_cap = repair_self_intersections(folded, "folded cap", o, &repaired);
-  ASSERT_TRUE(fixed_cap.ok()) << fixed_cap.error().message;
-  EXPECT_GE(repaired, 1u);
-  EXPECT_TRUE(check_solid(*fixed_cap, "repaired cap").ok());
-  for (size_t v = 0; v < cube.vertex_count(); ++v) EXPECT_TRUE(has_position(*fixed_cap, cube.vertex(v)));
+  expect_repaired(round_to_float(cube_with_cap(-3e-7)), cube, "folded cap");
 }
 
 std::vector<SolidMesh> six_cutters(const SolidMesh& mesh) {

@@ -344,6 +344,10 @@ Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view 
     if (!caps.empty()) changed |= e.flip_caps(caps, snap, snap) != 0;
     if (!changed) break;
   }
+  if (!built) {  // nothing to fix: skip the copy (and, between cuts, the re-sort)
+    if (to_float) canonicalize(s);
+    return s;
+  }
   if (const size_t left = e.degenerate_count(); left != 0)
     return Error{Status::kUnsupported,
                  std::string(what).append(": ").append(to_float ? "rounding to float32 leaves " : "the cut leaves ")

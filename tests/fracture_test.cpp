@@ -429,6 +429,33 @@ bool has_position(const SolidMesh& s, const Vec3d& p) {
   return false;
 }
 
+TEST(Canonicalize, GivesTheSameBytesForAnyVertexAndTriangleOrderAndKeepsCanonicalInput) {
+  SolidMesh a = solid_from_mesh(gen::cube(3));
+  a.interior.assign(a.triangle_count(), 0);
+  for (size_t t = 0; t < a.triangle_count(); t += 3) a.interior[t] = 1;
+  SolidMesh shuffled = a;
+  // Reverse the vertex numbering, rotate every triangle, reverse the triangle order.
+  const uint32_t nv = static_cast<uint32_t>(a.vertex_count());
+  for (size_t v = 0; v < nv; ++v)
+    for (int k = 0; k < 3; ++k) shuffled.positions[3 * v + k] = a.positions[3 * (nv - 1 - v) + k];
+  const size_t nt = a.triangle_count();
+  for (size_t t = 0; t < nt; ++t) {
+    const size_t from = nt - 1 - t;
+    for (int k = 0; k < 3; ++k) shuffled.triangles[3 * t + k] = nv - 1 - a.triangles[3 * from + (k + 1) % 3];
+    shuffled.interior[t] = a.interior[from];
+  }
+  canonicalize(a);
+  canonicalize(shuffled);
+  EXPECT_EQ(shuffled.positions, a.positions);
+  EXPECT_EQ(shuffled.triangles, a.triangles);
+  EXPECT_EQ(shuffled.interior, a.interior);
+  SolidMesh again = a;
+  canonicalize(again);  // already canonical: unchanged
+  EXPECT_EQ(again.positions, a.positions);
+  EXPECT_EQ(again.triangles, a.triangles);
+  EXPECT_EQ(again.interior, a.interior);
+}
+
 TEST(SelfIntersections, FullAndLocalTestsFindTheSamePairs) {
   const SolidMesh cube = solid_from_mesh(gen::cube(4));
   const PositionSet all(cube), none;

@@ -84,7 +84,9 @@ Result<SolidMesh> round_solid_to_float(const SolidMesh& solid, std::string_view 
 // shorter than options.snap_length (caps are not flipped: between cuts that can bend a piece into
 // one the next corefinement rejects). Epick rounds intersection points to double, so a cut of a
 // piece that an earlier cut produced can yield a few; fracture() runs this after every split,
-// before the next cut (CGAL's corefinement requires non-degenerate input).
+// before the next cut (CGAL's corefinement requires non-degenerate input). A solid with nothing
+// to fix is returned as it is (same order); otherwise the result is in canonicalize() order, as is
+// every result of round_solid_to_float().
 Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, std::string_view what = "fragment",
                                               const RepairOptions& options = {});
 

@@ -180,6 +180,25 @@ inline Mesh mesh_from_solid(const SolidMesh& s) {
 // O(n log n).
 inline void canonicalize(SolidMesh& s) {
   const size_t nv = s.vertex_count(), nt = s.triangle_count();
+  // Already canonical (e.g. a canonical solid rounded to float32, which rarely reorders): O(n) check.
+  auto vertex_less = [&](size_t a, size_t b) {
+    return std::lexicographical_compare(&s.positions[3 * a], &s.positions[3 * a] + 3, &s.positions[3 * b],
+                                        &s.positions[3 * b] + 3);
+  };
+  auto triangle_at = [&](size_t t) {
+    return std::array<uint32_t, 3>{s.triangles[3 * t], s.triangles[3 * t + 1], s.triangles[3 * t + 2]};
+  };
+  bool sorted = s.interior.size() == nt || s.interior.empty();
+  for (size_t v = 1; v < nv && sorted; ++v) sorted = !vertex_less(v, v - 1);
+  for (size_t t = 0; t < nt && sorted; ++t) {
+    const auto v = triangle_at(t);
+    sorted = v[0] < v[1] && v[0] < v[2] && (t == 0 || !(v < triangle_at(t - 1)));
+  }
+  if (sorted) {
+    if (s.interior.empty()) s.interior.assign(nt, 0);
+    for (uint8_t& f : s.interior) f = f != 0 ? 1 : 0;
+    return;
+  }
   std::vector<uint32_t> order(nv);
   std::iota(order.begin(), order.end(), 0u);
   std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {

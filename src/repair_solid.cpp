@@ -320,8 +320,8 @@ Result<SolidMesh> clean(const SolidMesh& solid, bool to_float, std::string_view 
       c = double{f[0]};
     }
   if (s.interior.empty()) s.interior.assign(s.triangle_count(), 0);
-  // The adjacency (a hash map of 3n directed edges) is built only when something needs fixing:
-  // most pieces have no zero-area triangle and no short edge, and building it would dominate.
+  // The adjacency is built only when something needs fixing: most pieces have no zero-area
+  // triangle and no short edge.
   Editor e{s, options.fixed, {}, {}, {}};
   bool built = false;
   std::vector<uint32_t> all(s.triangle_count());
@@ -385,9 +385,9 @@ Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_
       Editor e{s, options.fixed, {}, {}, {}};
       e.build();
       done = e.collapse_edges(e.short_edges(faces, max_length));
-      // Here any flip that leaves no triangle flatter than the cap itself will do.
+      // Here any flip whose new triangles are not degenerate will do: the cap is the problem.
       done += e.flip_caps(faces, max_length, std::numeric_limits<double>::min());
-      while (e.fix_degenerate()) {
+      for (int pass = 0; pass < 16 && e.fix_degenerate(); ++pass) {
       }
       if (done != 0 && e.degenerate_count() == 0) s = e.compact();
       else done = 0;
@@ -395,7 +395,7 @@ Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, std::string_
     if (done == 0)
       return Error{Status::kUnsupported,
                    std::string(what).append(": ").append(std::to_string(pairs->size()))
-                       .append(" pairs of triangles intersect after rounding and no edge collapse up to ")
+                       .append(" pairs of triangles intersect after rounding and no edge collapse or cap flip up to ")
                        .append(std::to_string(max_length))
                        .append(" removes them (move or reshape the cutter slightly)")};
     collapsed += done;

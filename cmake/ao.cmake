@@ -37,19 +37,12 @@ if(MESHBITS_BUILD_TESTS)
   meshbits_add_test(ao_record_test SOURCES tests/ao_record_test.cpp LIBS meshbits_ao)
 
   find_package(nlohmann_json 3 REQUIRED)
-  meshbits_add_test(ao_cli_test SOURCES tests/cli/ao_cli_test.cpp
-    LIBS meshbits_ao meshbits_io nlohmann_json::nlohmann_json)
-  add_dependencies(ao_cli_test meshbits)
-  target_compile_definitions(ao_cli_test PRIVATE MESHBITS_CLI="$<TARGET_FILE:meshbits>"
-    MESHBITS_GLTF_VALIDATOR="${CMAKE_SOURCE_DIR}/tests/validator/validate.mjs")
+  meshbits_add_cli_test(ao_cli_test SOURCES tests/cli/ao_cli_test.cpp LIBS meshbits_ao meshbits_io)
 endif()
 
 # libFuzzer target for the AO record decoder (clang only, like fuzz_payload in cmake/core.cmake):
 #   cmake --preset fuzz && cmake --build build/fuzz --target fuzz_ao_record
 #   build/fuzz/fuzz_ao_record -max_total_time=30 -max_len=4096
 if(MESHBITS_BUILD_FUZZ)
-  add_executable(fuzz_ao_record fuzz/fuzz_ao_record.cpp)
-  target_compile_options(fuzz_ao_record PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_ao_record PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_ao_record PRIVATE meshbits_core)
+  meshbits_add_fuzzer(fuzz_ao_record fuzz/fuzz_ao_record.cpp meshbits_core)
 endif()

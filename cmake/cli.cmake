@@ -17,10 +17,7 @@ target_link_libraries(meshbits PRIVATE meshbits_ao)  # encode-ao, decode (cmd_ao
 target_compile_definitions(meshbits PRIVATE MESHBITS_VERSION="${PROJECT_VERSION}")
 
 if(MESHBITS_BUILD_TESTS)
-  meshbits_add_test(cli_test SOURCES tests/cli/cli_test.cpp LIBS meshbits_io nlohmann_json::nlohmann_json)
-  add_dependencies(cli_test meshbits)
-  target_compile_definitions(cli_test PRIVATE MESHBITS_CLI="$<TARGET_FILE:meshbits>"
-    MESHBITS_GLTF_VALIDATOR="${CMAKE_SOURCE_DIR}/tests/validator/validate.mjs")
+  meshbits_add_cli_test(cli_test SOURCES tests/cli/cli_test.cpp LIBS meshbits_io)
 endif()
 
 if(MESHBITS_BUILD_BENCH)

@@ -20,6 +20,18 @@ if(MESHBITS_BUILD_TESTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()
 
+  # An end-to-end test of the meshbits binary (tests/cli, helpers in tests/testing/cli_run.hpp):
+  # built after the binary, which it runs as MESHBITS_CLI, with the glTF validator script.
+  # cmake/cli.cmake defines the meshbits target after the module files that call this: the
+  # dependency and the generator expression are resolved at generate time.
+  function(meshbits_add_cli_test name)
+    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+    meshbits_add_test(${name} SOURCES ${ARG_SOURCES} LIBS ${ARG_LIBS} nlohmann_json::nlohmann_json)
+    add_dependencies(${name} meshbits)
+    target_compile_definitions(${name} PRIVATE MESHBITS_CLI="$<TARGET_FILE:meshbits>"
+      MESHBITS_GLTF_VALIDATOR="${CMAKE_SOURCE_DIR}/tests/validator/validate.mjs")
+  endfunction()
+
   meshbits_add_test(core_test SOURCES
     tests/bitstream_test.cpp tests/reservoir_test.cpp tests/container_test.cpp
     tests/float_rounding_test.cpp tests/slot_kernels_test.cpp)
@@ -33,8 +45,12 @@ endif()
 
 # libFuzzer targets (clang only): configure with -DMESHBITS_BUILD_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++.
 if(MESHBITS_BUILD_FUZZ)
-  add_executable(fuzz_payload fuzz/fuzz_payload.cpp)
-  target_compile_options(fuzz_payload PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_payload PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_payload PRIVATE meshbits_core)
+  # A libFuzzer harness with ASan and UBSan, linked with `libs`.
+  function(meshbits_add_fuzzer name source)
+    add_executable(${name} ${source})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${name} PRIVATE ${ARGN})
+  endfunction()
+  meshbits_add_fuzzer(fuzz_payload fuzz/fuzz_payload.cpp meshbits_core)
 endif()

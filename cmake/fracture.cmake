@@ -32,13 +32,8 @@ if(MESHBITS_BUILD_TESTS)
   meshbits_add_test(fracture_int_test SOURCES tests/fracture_int_test.cpp
     LIBS meshbits_fracture_recipe meshbits_io)
   # The same through the meshbits binary (encode-fracture, fracture), on data/ and ../shared.
-  # cmake/cli.cmake defines the meshbits target after this file is read: the generator
-  # expression and the dependency are resolved at generate time.
-  meshbits_add_test(fracture_cli_test SOURCES tests/cli/fracture_cli_test.cpp
-    LIBS meshbits_fracture_recipe meshbits_io nlohmann_json::nlohmann_json)
-  add_dependencies(fracture_cli_test meshbits)
-  target_compile_definitions(fracture_cli_test PRIVATE MESHBITS_CLI="$<TARGET_FILE:meshbits>"
-    MESHBITS_GLTF_VALIDATOR="${CMAKE_SOURCE_DIR}/tests/validator/validate.mjs")
+  meshbits_add_cli_test(fracture_cli_test SOURCES tests/cli/fracture_cli_test.cpp
+    LIBS meshbits_fracture_recipe meshbits_io)
 endif()
 
 if(MESHBITS_BUILD_BENCH)

@@ -24,6 +24,7 @@
 #include "meshbits/payload.hpp"
 #include "recipe_examples.hpp"
 #include "testing/cli_run.hpp"
+#include "testing/simple_obj.hpp"
 #include "testing/shared_data.hpp"
 
 namespace meshbits {
@@ -37,23 +38,9 @@ using testing::meshbits;
 using testing::quote;
 using testing::slurp;
 
-nlohmann::json json_of(const CliRun& r) {
-  auto j = nlohmann::json::parse(r.out, nullptr, false);
-  EXPECT_FALSE(j.is_discarded()) << r.out << r.err;
-  return j;
-}
+using testing::json_of;
 
-void write_obj(const fs::path& path, const Mesh& m) {
-  std::ofstream o(path);
-  char buf[128];
-  for (size_t v = 0; v < m.vertex_count(); ++v) {
-    std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", double{m.positions[3 * v]}, double{m.positions[3 * v + 1]},
-                  double{m.positions[3 * v + 2]});
-    o << buf;
-  }
-  for (size_t t = 0; t < m.triangle_count(); ++t)
-    o << "f " << m.triangles[3 * t] + 1 << " " << m.triangles[3 * t + 1] + 1 << " " << m.triangles[3 * t + 2] + 1 << "\n";
-}
+using testing::write_simple_obj;
 
 // --- a GLB reader for fragment files (write_fragments_glb's layout; independent of src/io) -----
 
@@ -253,9 +240,9 @@ TEST(FractureCli, OutputBytesAreIdenticalAcrossRunsAndThreadCounts) {
   // Above fracture()'s parallel threshold (20,000 triangles), so 2 threads split fragments
   // concurrently: 39,600 triangles, 20,700 in the sanitizer build.
 #ifdef MESHBITS_SANITIZE
-  write_obj(dir / "sphere.obj", generate::sphere(150, 70));
+  write_simple_obj(dir / "sphere.obj", generate::sphere(150, 70));
 #else
-  write_obj(dir / "sphere.obj", generate::sphere(200, 100));
+  write_simple_obj(dir / "sphere.obj", generate::sphere(200, 100));
 #endif
   std::ofstream(dir / "recipe.json") << R"({
     "noises": [{"type": "fbm", "octaves": 3, "input": {"type": "scale", "scale": 3, "input": {"type": "perlin", "seed": 5}}}],
@@ -372,7 +359,7 @@ TEST(FractureCli, BadRecipesAndMeshesExitTwoWithClearMessagesAndNoOutput) {
   // An open mesh: the cube without two triangles.
   Mesh open = generate::cube(4);
   open.triangles.resize(open.triangles.size() - 6);
-  write_obj(dir / "open.obj", open);
+  write_simple_obj(dir / "open.obj", open);
   CliRun r = meshbits({"encode-fracture", (dir / "open.obj").string(), (dir / "ok.json").string(), "-o", out});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("not closed"), std::string::npos) << r.err;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "testing/shared_data.hpp"
@@ -66,6 +67,13 @@ inline CliRun run_binary(const std::string& binary, const std::vector<std::strin
 #ifdef MESHBITS_CLI
 // Runs `meshbits ARGS...`.
 inline CliRun meshbits(const std::vector<std::string>& args) { return run_binary(MESHBITS_CLI, args); }
+
+// The JSON a command printed on stdout (a test failure, and a discarded value, when it is not JSON).
+inline nlohmann::json json_of(const CliRun& r) {
+  auto j = nlohmann::json::parse(r.out, nullptr, false);
+  EXPECT_FALSE(j.is_discarded()) << r.out << r.err;
+  return j;
+}
 #endif
 
 #ifdef MESHBITS_GLTF_VALIDATOR

@@ -8,6 +8,8 @@
 #pragma once
 
 #include <charconv>
+#include <cstdio>
+#include <filesystem>
 #include <cstdint>
 #include <fstream>
 #include <sstream>
@@ -82,6 +84,19 @@ inline bool read_simple_obj(const std::string& path, Mesh& mesh, std::string* wh
   inst.triangle_count = static_cast<uint32_t>(mesh.triangle_count());
   mesh.instances.push_back(inst);
   return true;
+}
+
+// Writes `v` (9 significant digits: float32 values read back exactly) and `f` lines, 1-based.
+inline void write_simple_obj(const std::filesystem::path& path, const Mesh& m) {
+  std::ofstream o(path);
+  char buf[128];
+  for (size_t v = 0; v < m.vertex_count(); ++v) {
+    std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", double{m.positions[3 * v]}, double{m.positions[3 * v + 1]},
+                  double{m.positions[3 * v + 2]});
+    o << buf;
+  }
+  for (size_t t = 0; t < m.triangle_count(); ++t)
+    o << "f " << m.triangles[3 * t] + 1 << " " << m.triangles[3 * t + 1] + 1 << " " << m.triangles[3 * t + 2] + 1 << "\n";
 }
 
 }  // namespace meshbits::testing

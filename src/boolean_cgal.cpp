@@ -181,31 +181,38 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(const
       double size = 0;
       for (const Box& b : suspects)
         size += std::max({b.max_coord(0) - b.min_coord(0), b.max_coord(1) - b.min_coord(1), b.max_coord(2) - b.min_coord(2)});
-      const double cell = std::max(2 * size / static_cast<double>(suspects.size()), 1e-300);
+      // At least 2^-20 of the region: cell indices stay below 2^21 for any input (points too).
+      const double extent = std::max({around.xmax() - around.xmin(), around.ymax() - around.ymin(),
+                                      around.zmax() - around.zmin(), 1e-300});
+      const double cell = std::max(2 * size / static_cast<double>(suspects.size()), std::ldexp(extent, -20));
       std::unordered_set<uint64_t> cells;
+      constexpr int64_t kMaxCells = 64;  // a face spanning more cells is simply tested
       auto cell_range = [&](const CGAL::Bbox_3& b, std::array<int64_t, 6>& r) {
         for (int a = 0; a < 3; ++a) {
           r[a] = static_cast<int64_t>(std::floor((b.min(a) - around.min(a)) / cell));
           r[3 + a] = static_cast<int64_t>(std::floor((b.max(a) - around.min(a)) / cell));
         }
-        return (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
+        int64_t n = 1;  // number of cells, saturated above kMaxCells (no overflow)
+        for (int a = 0; a < 3; ++a) n = std::min<int64_t>(n * (r[3 + a] - r[a] + 1), kMaxCells + 1);
+        return n;
       };
       auto key = [](int64_t x, int64_t y, int64_t z) {
         return static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(y) * 0xC2B2AE3D27D4EB4Full ^
                static_cast<uint64_t>(z) * 0x165667B19E3779F9ull;
       };
-      constexpr int64_t kMaxCells = 64;  // a face spanning more cells is simply tested
       std::vector<uint8_t> tested(nt);
       std::array<int64_t, 6> r{};
+      bool any_huge = false;  // a suspect too large for the grid: test everything near any suspect
       for (const Box& b : suspects) {
         tested[b.info()] = 1;
-        if (cell_range(boxes[b.info()], r) > kMaxCells) continue;
+        if (cell_range(boxes[b.info()], r) > kMaxCells) {
+          any_huge = true;
+          continue;
+        }
         for (int64_t x = r[0]; x <= r[3]; ++x)
           for (int64_t y = r[1]; y <= r[4]; ++y)
             for (int64_t z = r[2]; z <= r[5]; ++z) cells.insert(key(x, y, z));
       }
-      bool any_huge = false;
-      for (const Box& b : suspects) any_huge |= cell_range(boxes[b.info()], r) > kMaxCells;
       for (uint32_t t = 0; t < nt; ++t) {
         if (tested[t] || !CGAL::do_overlap(boxes[t], around)) continue;
         if (any_huge || cell_range(boxes[t], r) > kMaxCells) {

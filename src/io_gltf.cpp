@@ -22,6 +22,9 @@ namespace meshbits::detail {
 namespace fs = std::filesystem;
 namespace jt = json_text;
 
+// Deepest JSON nesting accepted (tinygltf parses recursively; 15,000 levels overflow the stack).
+constexpr size_t kMaxJsonDepth = 256;
+
 static_assert(std::endian::native == std::endian::little, "glTF I/O assumes a little-endian host");
 
 namespace {
@@ -45,14 +48,22 @@ void append_u32(std::vector<uint8_t>& out, uint32_t v) {
 
 const char* component_name(int t) {
   switch (t) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: return "BYTE";
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return "UNSIGNED_BYTE";
-    case TINYGLTF_COMPONENT_TYPE_SHORT: return "SHORT";
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return "UNSIGNED_SHORT";
-    case TINYGLTF_COMPONENT_TYPE_INT: return "INT";
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return "UNSIGNED_INT";
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: return "FLOAT";
-    case TINYGLTF_COMPONENT_TYPE_DOUBLE: return "DOUBLE";
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+      return "BYTE";
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return "UNSIGNED_BYTE";
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+      return "SHORT";
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      return "UNSIGNED_SHORT";
+    case TINYGLTF_COMPONENT_TYPE_INT:
+      return "INT";
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+      return "UNSIGNED_INT";
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      return "FLOAT";
+    case TINYGLTF_COMPONENT_TYPE_DOUBLE:
+      return "DOUBLE";
   }
   return "an unknown component type";
 }
@@ -64,7 +75,9 @@ bool is_data_uri(std::string_view u) { return u.substr(0, 5) == "data:"; }
 // A URI with a scheme of two or more letters (http:, file:, ...) is not a local relative path.
 bool has_scheme(std::string_view u) {
   size_t i = 0;
-  while (i < u.size() && (std::isalnum(static_cast<unsigned char>(u[i])) || u[i] == '+' || u[i] == '-' || u[i] == '.')) ++i;
+  while (i < u.size() && (std::isalnum(static_cast<unsigned char>(u[i])) || u[i] == '+' ||
+                          u[i] == '-' || u[i] == '.'))
+    ++i;
   return i >= 2 && i < u.size() && u[i] == ':' && std::isalpha(static_cast<unsigned char>(u[0]));
 }
 
@@ -132,7 +145,8 @@ std::string percent_encode_path(const std::string& path) {
 }
 
 std::string base64_encode(std::span<const uint8_t> in) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((in.size() + 2) / 3 * 4);
   size_t i = 0;
@@ -170,30 +184,37 @@ struct GlbLayout {
 };
 
 Result<GlbLayout> parse_glb(const fs::path& path, std::span<const uint8_t> b) {
-  auto bad = [&](const std::string& what) { return Error{Status::kParseError, file_prefix(path) + what}; };
-  if (b.size() < 12) return bad("truncated GLB: " + std::to_string(b.size()) + " bytes, the header alone is 12");
-  if (read_u32(b.data()) != kGlbMagic) return bad("not a GLB file (no 'glTF' magic; a text glTF should be named .gltf)");
+  auto bad = [&](const std::string& what) {
+    return Error{Status::kParseError, file_prefix(path) + what};
+  };
+  if (b.size() < 12)
+    return bad("truncated GLB: " + std::to_string(b.size()) + " bytes, the header alone is 12");
+  if (read_u32(b.data()) != kGlbMagic)
+    return bad("not a GLB file (no 'glTF' magic; a text glTF should be named .gltf)");
   const uint32_t version = read_u32(b.data() + 4);
   if (version != 2)
-    return Error{Status::kUnsupported, file_prefix(path) + "GLB version " + std::to_string(version) +
-                                           " (only glTF 2.0 is supported; convert glTF 1.0 files first)"};
+    return Error{Status::kUnsupported,
+                 file_prefix(path) + "GLB version " + std::to_string(version) +
+                     " (only glTF 2.0 is supported; convert glTF 1.0 files first)"};
   const uint32_t length = read_u32(b.data() + 8);
   if (length > b.size())
-    return bad("truncated GLB: the header says " + std::to_string(length) + " bytes, the file has " +
-               std::to_string(b.size()));
+    return bad("truncated GLB: the header says " + std::to_string(length) +
+               " bytes, the file has " + std::to_string(b.size()));
   if (length < b.size())
-    return bad(std::to_string(b.size() - length) + " bytes of trailing data after the GLB's declared length " +
-               std::to_string(length));
+    return bad(std::to_string(b.size() - length) +
+               " bytes of trailing data after the GLB's declared length " + std::to_string(length));
   GlbLayout layout;
   size_t p = 12;
   int chunk = 0;
   while (p < length) {
-    if (length - p < 8) return bad("truncated GLB: incomplete chunk header at byte " + std::to_string(p));
+    if (length - p < 8)
+      return bad("truncated GLB: incomplete chunk header at byte " + std::to_string(p));
     const uint32_t clen = read_u32(b.data() + p);
     const uint32_t ctype = read_u32(b.data() + p + 4);
     if (clen > length - p - 8)
-      return bad("truncated GLB: chunk " + std::to_string(chunk) + " at byte " + std::to_string(p) + " claims " +
-                 std::to_string(clen) + " bytes, only " + std::to_string(length - p - 8) + " remain");
+      return bad("truncated GLB: chunk " + std::to_string(chunk) + " at byte " + std::to_string(p) +
+                 " claims " + std::to_string(clen) + " bytes, only " +
+                 std::to_string(length - p - 8) + " remain");
     if (chunk == 0) {
       if (ctype != kChunkJson) return bad("the first GLB chunk is not JSON");
       layout.json_begin = p + 8;
@@ -214,8 +235,8 @@ Result<GlbLayout> parse_glb(const fs::path& path, std::span<const uint8_t> b) {
 
 // ---- tinygltf glue -----------------------------------------------------------------------
 
-bool noop_image_loader(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
-                       void*) {
+bool noop_image_loader(tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                       const unsigned char*, int, void*) {
   return true;  // images are never decoded: meshbits does not need them
 }
 
@@ -230,7 +251,8 @@ bool fs_exists(const std::string& name, void* user) {
   return static_cast<FsContext*>(user)->files.count(name) != 0;
 }
 std::string fs_expand(const std::string& name, void*) { return name; }
-bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name, void* user) {
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name,
+             void* user) {
   auto* ctx = static_cast<FsContext*>(user);
   auto it = ctx->files.find(name);
   if (it == ctx->files.end()) return false;
@@ -257,9 +279,11 @@ struct ElementRange {
 };
 
 // Bounds-checked location of an accessor's elements of `elem_size` bytes.
-Result<ElementRange> element_range(const tinygltf::Model& m, int accessor, size_t elem_size, const std::string& what) {
+Result<ElementRange> element_range(const tinygltf::Model& m, int accessor, size_t elem_size,
+                                   const std::string& what) {
   auto bad = [&](const std::string& why) {
-    return Error{Status::kParseError, "accessor " + std::to_string(accessor) + " (" + what + ") " + why};
+    return Error{Status::kParseError,
+                 "accessor " + std::to_string(accessor) + " (" + what + ") " + why};
   };
   const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(accessor)];
   if (a.bufferView < 0 || static_cast<size_t>(a.bufferView) >= m.bufferViews.size())
@@ -269,11 +293,12 @@ Result<ElementRange> element_range(const tinygltf::Model& m, int accessor, size_
     return bad("uses bufferView " + std::to_string(a.bufferView) + " whose buffer is invalid");
   const size_t buffer_size = m.buffers[static_cast<size_t>(v.buffer)].data.size();
   if (v.byteOffset > buffer_size || v.byteLength > buffer_size - v.byteOffset)
-    return bad("uses bufferView " + std::to_string(a.bufferView) + ", which extends past the end of its buffer");
+    return bad("uses bufferView " + std::to_string(a.bufferView) +
+               ", which extends past the end of its buffer");
   const size_t stride = v.byteStride == 0 ? elem_size : v.byteStride;
   if (stride < elem_size)
-    return bad("has byteStride " + std::to_string(stride) + ", smaller than its " + std::to_string(elem_size) +
-               "-byte elements");
+    return bad("has byteStride " + std::to_string(stride) + ", smaller than its " +
+               std::to_string(elem_size) + "-byte elements");
   if (a.byteOffset > v.byteLength) return bad("has a byteOffset past the end of its bufferView");
   ElementRange r;
   r.buffer = static_cast<uint32_t>(v.buffer);
@@ -293,28 +318,166 @@ std::string where(size_t mesh, size_t prim) {
   return "mesh " + std::to_string(mesh) + " primitive " + std::to_string(prim);
 }
 
+// Bytes of each buffer that hold reservoir positions, one bit per byte.
+class ByteMarks {
+ public:
+  explicit ByteMarks(const tinygltf::Model& m) : bits_(m.buffers.size()) {
+    for (size_t b = 0; b < m.buffers.size(); ++b) size_.push_back(m.buffers[b].data.size());
+  }
+  void mark(uint32_t buffer, size_t begin, size_t len) {
+    std::vector<uint64_t>& w = bits_[buffer];
+    if (w.empty()) w.assign((size_[buffer] + 63) / 64, 0);
+    for (size_t i = begin; i < begin + len && i < size_[buffer]; ++i)
+      w[i / 64] |= uint64_t{1} << (i % 64);
+  }
+  // First marked byte in [begin, begin + len) of `buffer` (clamped to the buffer), or SIZE_MAX.
+  size_t first_marked(size_t buffer, size_t begin, size_t len) const {
+    if (buffer >= bits_.size() || bits_[buffer].empty() || begin >= size_[buffer]) return SIZE_MAX;
+    const size_t end = std::min(size_[buffer], begin + std::min(len, size_[buffer]));
+    const std::vector<uint64_t>& w = bits_[buffer];
+    for (size_t i = begin; i < end;) {
+      if (i % 64 == 0 && i + 64 <= end) {
+        if (w[i / 64] == 0) {
+          i += 64;
+          continue;
+        }
+      }
+      if (w[i / 64] >> (i % 64) & 1) return i;
+      ++i;
+    }
+    return SIZE_MAX;
+  }
+
+ private:
+  std::vector<std::vector<uint64_t>> bits_;
+  std::vector<size_t> size_;
+};
+
+// Empty if writing the reservoir positions changes no other data of the file; otherwise why not.
+// Checked byte for byte (interleaved attributes in one buffer view do not share bytes): every
+// accessor outside the reservoir (indices, other attributes, morph targets, sparse data), and every
+// buffer view that no accessor uses (images, extension data), against the POSITION elements.
+std::string aliasing_refusal(const tinygltf::Model& m, const std::vector<ElementRange>& ranges,
+                             const std::vector<int>& slot_of_accessor) {
+  ByteMarks marks(m);
+  for (const ElementRange& r : ranges)
+    for (size_t i = 0; i < r.count; ++i) marks.mark(r.buffer, r.offset + i * r.stride, 12);
+  std::map<size_t, std::string> role;
+  for (size_t mi = 0; mi < m.meshes.size(); ++mi) {
+    for (size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
+      const tinygltf::Primitive& p = m.meshes[mi].primitives[pi];
+      if (p.indices >= 0)
+        role.emplace(static_cast<size_t>(p.indices), "the indices of " + where(mi, pi));
+      for (const auto& [name, a] : p.attributes)
+        if (a >= 0) role.emplace(static_cast<size_t>(a), name + " of " + where(mi, pi));
+      for (size_t t = 0; t < p.targets.size(); ++t)
+        for (const auto& [name, a] : p.targets[t])
+          if (a >= 0)
+            role.emplace(static_cast<size_t>(a),
+                         "morph target " + std::to_string(t) + " " + name + " of " + where(mi, pi));
+    }
+  }
+  auto message = [&](const std::string& what, size_t buffer, size_t byte) {
+    return "its positions share bytes with " + what + " (byte " + std::to_string(byte) +
+           " of buffer " + std::to_string(buffer) +
+           "): writing the payload would change that data too, so meshbits refuses to write this "
+           "file (re-export it "
+           "so that every accessor has bytes of its own, e.g. `gltf-transform cp in.glb out.glb`)";
+  };
+  std::vector<char> view_used(m.bufferViews.size(), 0);
+  auto valid_view = [&](int v) { return v >= 0 && static_cast<size_t>(v) < m.bufferViews.size(); };
+  auto view_range = [&](int v, size_t& buffer, size_t& begin, size_t& len) {
+    const tinygltf::BufferView& bv = m.bufferViews[static_cast<size_t>(v)];
+    if (bv.buffer < 0) return false;
+    buffer = static_cast<size_t>(bv.buffer);
+    begin = bv.byteOffset;
+    len = bv.byteLength;
+    return true;
+  };
+  for (size_t a = 0; a < m.accessors.size(); ++a) {
+    const tinygltf::Accessor& acc = m.accessors[a];
+    const bool reservoir = a < slot_of_accessor.size() && slot_of_accessor[a] >= 0;
+    const std::string what =
+        "accessor " + std::to_string(a) + (role.count(a) ? " (" + role[a] + ")" : "");
+    if (acc.sparse.isSparse) {
+      for (int v : {acc.sparse.indices.bufferView, acc.sparse.values.bufferView}) {
+        if (!valid_view(v)) continue;
+        view_used[static_cast<size_t>(v)] = 1;
+        size_t buffer = 0, begin = 0, len = 0;
+        if (!view_range(v, buffer, begin, len)) continue;
+        if (const size_t hit = marks.first_marked(buffer, begin, len); hit != SIZE_MAX)
+          return message("the sparse data of " + what, buffer, hit);
+      }
+    }
+    if (!valid_view(acc.bufferView)) continue;
+    view_used[static_cast<size_t>(acc.bufferView)] = 1;
+    if (reservoir) continue;
+    const tinygltf::BufferView& bv = m.bufferViews[static_cast<size_t>(acc.bufferView)];
+    if (bv.buffer < 0) continue;
+    const int comp = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(acc.componentType));
+    const int ncomp = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(acc.type));
+    if (comp <= 0 || ncomp <= 0) continue;
+    const size_t elem = static_cast<size_t>(comp) * static_cast<size_t>(ncomp);
+    const size_t stride = bv.byteStride == 0 ? elem : bv.byteStride;
+    const size_t base = bv.byteOffset + acc.byteOffset;
+    const size_t buffer = static_cast<size_t>(bv.buffer);
+    if (stride == elem) {
+      if (const size_t hit = marks.first_marked(buffer, base, acc.count * elem); hit != SIZE_MAX)
+        return message(what, buffer, hit);
+      continue;
+    }
+    for (size_t i = 0; i < acc.count; ++i)
+      if (const size_t hit = marks.first_marked(buffer, base + i * stride, elem); hit != SIZE_MAX)
+        return message(what, buffer, hit);
+  }
+  for (size_t v = 0; v < m.bufferViews.size(); ++v) {
+    if (view_used[v]) continue;
+    size_t buffer = 0, begin = 0, len = 0;
+    if (!view_range(static_cast<int>(v), buffer, begin, len)) continue;
+    std::string what = "bufferView " + std::to_string(v);
+    for (size_t i = 0; i < m.images.size(); ++i)
+      if (m.images[i].bufferView == static_cast<int>(v))
+        what += " (image " + std::to_string(i) + ")";
+    if (const size_t hit = marks.first_marked(buffer, begin, len); hit != SIZE_MAX)
+      return message(what, buffer, hit);
+  }
+  return {};
+}
+
 // Read up to 4 float components per element of a float or normalized-integer accessor.
-Result<std::vector<float>> read_float_accessor(const tinygltf::Model& m, int accessor, int components,
-                                               const std::string& what) {
+Result<std::vector<float>> read_float_accessor(const tinygltf::Model& m, int accessor,
+                                               int components, const std::string& what) {
   if (accessor < 0 || static_cast<size_t>(accessor) >= m.accessors.size())
-    return Error{Status::kParseError, what + ": accessor " + std::to_string(accessor) + " does not exist"};
+    return Error{Status::kParseError,
+                 what + ": accessor " + std::to_string(accessor) + " does not exist"};
   const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(accessor)];
-  const int expected_type = components == 3 ? TINYGLTF_TYPE_VEC3 : components == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_SCALAR;
+  const int expected_type = components == 3   ? TINYGLTF_TYPE_VEC3
+                            : components == 4 ? TINYGLTF_TYPE_VEC4
+                                              : TINYGLTF_TYPE_SCALAR;
   if (a.type != expected_type || a.sparse.isSparse)
-    return Error{Status::kParseError, what + ": accessor " + std::to_string(accessor) + " has an unexpected type"};
+    return Error{Status::kParseError,
+                 what + ": accessor " + std::to_string(accessor) + " has an unexpected type"};
   size_t csize = 0;
   switch (a.componentType) {
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: csize = 4; break;
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      csize = 4;
+      break;
     case TINYGLTF_COMPONENT_TYPE_BYTE:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: csize = 1; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      csize = 1;
+      break;
     case TINYGLTF_COMPONENT_TYPE_SHORT:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: csize = 2; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      csize = 2;
+      break;
     default:
-      return Error{Status::kParseError, what + ": accessor " + std::to_string(accessor) + " has component type " +
+      return Error{Status::kParseError, what + ": accessor " + std::to_string(accessor) +
+                                            " has component type " +
                                             component_name(a.componentType)};
   }
   if (csize != 4 && !a.normalized)
-    return Error{Status::kParseError, what + ": accessor " + std::to_string(accessor) + " must be float or normalized"};
+    return Error{Status::kParseError,
+                 what + ": accessor " + std::to_string(accessor) + " must be float or normalized"};
   auto range = element_range(m, accessor, csize * static_cast<size_t>(components), what);
   if (!range) return range.error();
   const std::vector<unsigned char>& data = m.buffers[range->buffer].data;
@@ -325,9 +488,15 @@ Result<std::vector<float>> read_float_accessor(const tinygltf::Model& m, int acc
       float f = 0;
       const unsigned char* q = p + static_cast<size_t>(c) * csize;
       switch (a.componentType) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&f, q, 4); break;
-        case TINYGLTF_COMPONENT_TYPE_BYTE: f = std::max(static_cast<float>(static_cast<int8_t>(*q)) / 127.0f, -1.0f); break;
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: f = static_cast<float>(*q) / 255.0f; break;
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+          std::memcpy(&f, q, 4);
+          break;
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+          f = std::max(static_cast<float>(static_cast<int8_t>(*q)) / 127.0f, -1.0f);
+          break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+          f = static_cast<float>(*q) / 255.0f;
+          break;
         case TINYGLTF_COMPONENT_TYPE_SHORT: {
           int16_t s;
           std::memcpy(&s, q, 2);
@@ -356,7 +525,8 @@ Mat4 mul(const Mat4& a, const Mat4& b) {
   for (int c = 0; c < 4; ++c)
     for (int row = 0; row < 4; ++row) {
       double s = 0;
-      for (int k = 0; k < 4; ++k) s += a[static_cast<size_t>(k * 4 + row)] * b[static_cast<size_t>(c * 4 + k)];
+      for (int k = 0; k < 4; ++k)
+        s += a[static_cast<size_t>(k * 4 + row)] * b[static_cast<size_t>(c * 4 + k)];
       r[static_cast<size_t>(c * 4 + row)] = s;
     }
   return r;
@@ -388,7 +558,8 @@ Mat4 local_transform(const tinygltf::Node& n) {
     return m;
   }
   const double t0[3] = {0, 0, 0}, q0[4] = {0, 0, 0, 1}, s0[3] = {1, 1, 1};
-  return trs(n.translation.size() == 3 ? n.translation.data() : t0, n.rotation.size() == 4 ? n.rotation.data() : q0,
+  return trs(n.translation.size() == 3 ? n.translation.data() : t0,
+             n.rotation.size() == 4 ? n.rotation.data() : q0,
              n.scale.size() == 3 ? n.scale.data() : s0);
 }
 
@@ -403,10 +574,14 @@ std::array<float, 16> to_float(const Mat4& m) {
 // ---- load --------------------------------------------------------------------------------
 
 Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::vector<uint8_t> bytes,
-                                const MeshFile::LoadOptions& options) {
+                                const MeshFile::LoadOptions& options, bool in_memory) {
   const std::string prefix = file_prefix(path);
-  auto parse_error = [&](const std::string& what) { return Error{Status::kParseError, prefix + what}; };
-  auto unsupported = [&](const std::string& what) { return Error{Status::kUnsupported, prefix + what}; };
+  auto parse_error = [&](const std::string& what) {
+    return Error{Status::kParseError, prefix + what};
+  };
+  auto unsupported = [&](const std::string& what) {
+    return Error{Status::kUnsupported, prefix + what};
+  };
 
   auto state_gltf = std::make_unique<GltfState>();
   GltfState& g = *state_gltf;
@@ -425,12 +600,18 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
       return parse_error("this is a binary glTF (GLB) file; name it .glb");
     g.json = {0, bytes.size()};
   }
-  const std::string_view text(reinterpret_cast<const char*>(bytes.data()) + g.json.begin, g.json.size());
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()) + g.json.begin,
+                              g.json.size());
 
   // Our own pass over the JSON text: the spans we will patch and the files buffers refer to.
   auto root = jt::document(text);
   if (!root) return parse_error("invalid JSON: " + root.error().message.substr(6));
-  if (jt::kind_of(text, *root) != jt::Kind::kObject) return parse_error("the JSON document is not an object");
+  if (const size_t depth = jt::nesting_depth(text); depth > kMaxJsonDepth)
+    return parse_error("the JSON nests arrays and objects " + std::to_string(depth) +
+                       " levels deep; meshbits reads at most " + std::to_string(kMaxJsonDepth) +
+                       " (a glTF needs fewer than 10; deeper \"extras\" are refused)");
+  if (jt::kind_of(text, *root) != jt::Kind::kObject)
+    return parse_error("the JSON document is not an object");
   const fs::path base = path.has_parent_path() ? path.parent_path() : fs::path(".");
   FsContext fs_ctx;
   auto list_of = [&](std::string_view key) -> Result<std::vector<jt::Span>> {
@@ -443,19 +624,46 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
       return Error{Status::kParseError, "'" + std::string(key) + "' is not an array"};
     return jt::elements(text, *arr);
   };
+  // Sizes and offsets must be non-negative integers (tinygltf silently reads a negative or
+  // fractional byteOffset as 0 or truncates it, and the glTF validator calls both errors).
+  for (const auto& [list, fields] :
+       {std::pair<const char*, std::vector<const char*>>{
+            "accessors", {"byteOffset", "count", "bufferView", "componentType"}},
+        {"bufferViews", {"byteOffset", "byteLength", "byteStride", "buffer"}},
+        {"buffers", {"byteLength"}}}) {
+    auto items = list_of(list);
+    if (!items) return parse_error(items.error().message);
+    for (size_t i = 0; i < items->size(); ++i) {
+      const jt::Span item = (*items)[i];
+      if (jt::kind_of(text, item) != jt::Kind::kObject)
+        return parse_error(std::string(list) + "[" + std::to_string(i) + "] is not an object");
+      for (const char* field : fields) {
+        auto v = jt::member(text, item, field);
+        if (!v) continue;
+        const std::string_view token = text.substr(v->begin, v->size());
+        if (jt::kind_of(text, *v) != jt::Kind::kNumber ||
+            token.find_first_not_of("0123456789") != std::string_view::npos || token.size() > 19)
+          return parse_error(std::string(list) + "[" + std::to_string(i) + "]." + field + " is " +
+                             std::string(token.substr(0, 40)) + ", not a non-negative integer");
+      }
+    }
+  }
   auto buffers_json = list_of("buffers");
   if (!buffers_json) return parse_error(buffers_json.error().message);
   for (size_t i = 0; i < buffers_json->size(); ++i) {
     const jt::Span b = (*buffers_json)[i];
     GltfBuffer buf;
-    if (jt::kind_of(text, b) != jt::Kind::kObject) return parse_error("buffer " + std::to_string(i) + " is not an object");
+    if (jt::kind_of(text, b) != jt::Kind::kObject)
+      return parse_error("buffer " + std::to_string(i) + " is not an object");
     auto uri = jt::member(text, b, "uri");
     if (!uri && uri.status() != Status::kNotFound) return parse_error(uri.error().message);
     if (!uri) {
       if (format != FileFormat::kGlb || i != 0)
-        return parse_error("buffer " + std::to_string(i) + " has no uri" +
-                           (format == FileFormat::kGlb ? " (only buffer 0 of a GLB may use the BIN chunk)" : ""));
-      if (g.bin_size == 0) return parse_error("buffer 0 refers to the GLB BIN chunk, but the file has none");
+        return parse_error(
+            "buffer " + std::to_string(i) + " has no uri" +
+            (format == FileFormat::kGlb ? " (only buffer 0 of a GLB may use the BIN chunk)" : ""));
+      if (g.bin_size == 0)
+        return parse_error("buffer 0 refers to the GLB BIN chunk, but the file has none");
       buf.kind = GltfBuffer::Kind::kGlbBin;
     } else {
       auto value = jt::string_value(text, *uri);
@@ -468,11 +676,21 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
                            "', which is not a local file (download it and use a relative uri)");
       } else {
         buf.kind = GltfBuffer::Kind::kExternal;
-        buf.file = base / percent_decode(*value);
+        if (in_memory)
+          return unsupported(
+              "buffer " + std::to_string(i) + " refers to the external file '" + *value +
+              "', and this glTF was loaded from memory (load it from its file, or embed the buffer "
+              "as a data: uri or GLB)");
+        auto resolved =
+            resolve_input_uri(path, percent_decode(*value), "buffer " + std::to_string(i),
+                              options.allow_outside_uris);
+        if (!resolved) return resolved.error();
+        buf.file = *resolved;
         const std::string key = tinygltf_urldecode(*value);
         auto [it, inserted] = fs_ctx.files.emplace(key, buf.file);
         if (!inserted && it->second != buf.file)
-          return unsupported("buffer uris '" + *value + "' and another one are ambiguous for the glTF parser");
+          return unsupported("buffer uris '" + *value +
+                             "' and another one are ambiguous for the glTF parser");
       }
     }
     g.buffers.push_back(std::move(buf));
@@ -483,10 +701,11 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     for (const jt::Span e : *req) {
       auto name = jt::string_value(text, e);
       if (name && (*name == "EXT_meshopt_compression" || *name == "KHR_meshopt_compression"))
-        return unsupported("the file requires " + *name +
-                           ": its buffer views are compressed streams, so the float position bytes do not exist "
-                           "in the file (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or re-pack "
-                           "with gltfpack -noq and without -c/-cc)");
+        return unsupported(
+            "the file requires " + *name +
+            ": its buffer views are compressed streams, so the float position bytes do not exist "
+            "in the file (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or re-pack "
+            "with gltfpack -noq and without -c/-cc)");
     }
   }
   if (auto meshes_json = list_of("meshes"); meshes_json) {
@@ -503,10 +722,12 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
         auto ext = jt::member(text, p, "extensions");
         if (!ext || jt::kind_of(text, *ext) != jt::Kind::kObject) continue;
         if (jt::member(text, *ext, "KHR_draco_mesh_compression"))
-          return unsupported(where(mi, pi) +
-                             " uses KHR_draco_mesh_compression: its positions exist only inside the compressed "
-                             "Draco stream, as quantized integers with no float mantissa bits to carry data (decode "
-                             "it to plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
+          return unsupported(
+              where(mi, pi) +
+              " uses KHR_draco_mesh_compression: its positions exist only inside the compressed "
+              "Draco stream, as quantized integers with no float mantissa bits to carry data "
+              "(decode "
+              "it to plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
       }
     }
   }
@@ -532,10 +753,13 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     bool ok = false;
     try {
       if (format == FileFormat::kGlb) {
-        if (bytes.size() > std::numeric_limits<unsigned int>::max()) return unsupported("GLB files of 4 GiB or more");
-        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()), "");
+        if (bytes.size() > std::numeric_limits<unsigned int>::max())
+          return unsupported("GLB files of 4 GiB or more");
+        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                         static_cast<unsigned int>(bytes.size()), "");
       } else {
-        ok = loader.LoadASCIIFromString(&model, &err, &warn, text.data(), static_cast<unsigned int>(text.size()), "");
+        ok = loader.LoadASCIIFromString(&model, &err, &warn, text.data(),
+                                        static_cast<unsigned int>(text.size()), "");
       }
     } catch (const std::exception& e) {
       ok = false;
@@ -555,9 +779,11 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     if (b.kind == GltfBuffer::Kind::kGlbBin && b.byte_length > g.bin_size)
       return parse_error("buffer 0 is longer than the BIN chunk");
   }
-  // GLB buffer 0 is read from the file bytes (tinygltf's copy is identical and dropped with the model).
+  // GLB buffer 0 is read from the file bytes (tinygltf's copy is identical and dropped with the
+  // model).
   auto buffer_data = [&](uint32_t i) -> const unsigned char* {
-    return g.buffers[i].kind == GltfBuffer::Kind::kGlbBin ? bytes.data() + g.bin_begin : model.buffers[i].data.data();
+    return g.buffers[i].kind == GltfBuffer::Kind::kGlbBin ? bytes.data() + g.bin_begin
+                                                          : model.buffers[i].data.data();
   };
 
   // Refuse what we cannot write exactly.
@@ -573,42 +799,50 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     for (size_t pi = 0; pi < prims.size(); ++pi) {
       const tinygltf::Primitive& p = prims[pi];
       if (p.extensions.count("KHR_draco_mesh_compression"))
-        return unsupported(where(mi, pi) +
-                           " uses KHR_draco_mesh_compression: its positions exist only inside the compressed Draco "
-                           "stream, as quantized integers with no float mantissa bits to carry data (decode it to "
-                           "plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
+        return unsupported(
+            where(mi, pi) +
+            " uses KHR_draco_mesh_compression: its positions exist only inside the compressed "
+            "Draco "
+            "stream, as quantized integers with no float mantissa bits to carry data (decode it to "
+            "plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
       auto it = p.attributes.find("POSITION");
       if (it == p.attributes.end()) continue;
       const int a = it->second;
       if (a < 0 || static_cast<size_t>(a) >= model.accessors.size())
-        return parse_error(where(mi, pi) + " POSITION refers to accessor " + std::to_string(a) + ", which does not exist");
+        return parse_error(where(mi, pi) + " POSITION refers to accessor " + std::to_string(a) +
+                           ", which does not exist");
       const tinygltf::Accessor& acc = model.accessors[static_cast<size_t>(a)];
       if (acc.type != TINYGLTF_TYPE_VEC3)
-        return parse_error("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") is not VEC3");
+        return parse_error("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) +
+                           ") is not VEC3");
       if (acc.componentType != kFloat)
-        return unsupported("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") stores " +
-                           component_name(acc.componentType) +
-                           " components (KHR_mesh_quantization): integer positions have no float mantissa bits to "
-                           "carry data (re-export with float positions, e.g. `gltf-transform dequantize in.glb "
-                           "out.glb`, or gltfpack with -noq)");
+        return unsupported(
+            "POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") stores " +
+            component_name(acc.componentType) +
+            " components (KHR_mesh_quantization): integer positions have no float mantissa bits to "
+            "carry data (re-export with float positions, e.g. `gltf-transform dequantize in.glb "
+            "out.glb`, or gltfpack with -noq)");
       if (acc.sparse.isSparse)
-        return unsupported("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) +
-                           ") is a sparse accessor: its values are split between a base buffer view and sparse "
-                           "substitutions, which meshbits does not rewrite (densify it first, e.g. "
-                           "`gltf-transform sparse in.gltf out.glb --ratio 0`)");
+        return unsupported(
+            "POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) +
+            ") is a sparse accessor: its values are split between a base buffer view and sparse "
+            "substitutions, which meshbits does not rewrite (densify it first, e.g. "
+            "`gltf-transform sparse in.gltf out.glb --ratio 0`)");
       if (uses_meshopt(acc.bufferView))
-        return unsupported("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") uses bufferView " +
-                           std::to_string(acc.bufferView) +
-                           ", compressed with EXT_meshopt_compression: the file holds only the compressed stream, "
-                           "not the float bytes (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or "
-                           "re-pack with gltfpack -noq and without -c/-cc)");
+        return unsupported(
+            "POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") uses bufferView " +
+            std::to_string(acc.bufferView) +
+            ", compressed with EXT_meshopt_compression: the file holds only the compressed stream, "
+            "not the float bytes (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or "
+            "re-pack with gltfpack -noq and without -c/-cc)");
       if (acc.bufferView < 0)
         return unsupported("POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) +
                            ") has no bufferView (all zeros): there are no stored positions to use");
       if (p.indices >= 0 && static_cast<size_t>(p.indices) < model.accessors.size() &&
           uses_meshopt(model.accessors[static_cast<size_t>(p.indices)].bufferView))
         return unsupported("the indices of " + where(mi, pi) +
-                           " are compressed with EXT_meshopt_compression (decode it first, e.g. `gltf-transform cp "
+                           " are compressed with EXT_meshopt_compression (decode it first, e.g. "
+                           "`gltf-transform cp "
                            "in.glb out.glb`)");
       if (slot_of_accessor[static_cast<size_t>(a)] < 0) {
         slot_of_accessor[static_cast<size_t>(a)] = 0;
@@ -626,10 +860,26 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
   for (int a : position_accessors) {
     auto r = element_range(model, a, 12, "POSITION");
     if (!r) return parse_error(r.error().message);
+    // What the glTF validator calls errors in the bytes meshbits writes: a stride that is not a
+    // multiple of 4 in 12..252, and float data not aligned to 4 bytes.
+    const tinygltf::BufferView& pv =
+        model.bufferViews[static_cast<size_t>(model.accessors[static_cast<size_t>(a)].bufferView)];
+    if (pv.byteStride != 0 && (pv.byteStride % 4 != 0 || pv.byteStride > 252))
+      return parse_error("POSITION accessor " + std::to_string(a) + " uses bufferView " +
+                         std::to_string(model.accessors[static_cast<size_t>(a)].bufferView) +
+                         " with byteStride " + std::to_string(pv.byteStride) +
+                         " (glTF requires a multiple of 4, at most 252)");
+    if (r->offset % 4 != 0)
+      return parse_error(
+          "POSITION accessor " + std::to_string(a) + " starts at byte " +
+          std::to_string(r->offset) +
+          " of its buffer, not a multiple of 4 (glTF requires float data aligned to 4 bytes)");
     ranges.push_back(*r);
     total += r->count;
   }
-  if (total >= std::numeric_limits<uint32_t>::max()) return unsupported("more than 2^32 - 1 positions");
+  if (total >= std::numeric_limits<uint32_t>::max())
+    return unsupported("more than 2^32 - 1 positions");
+  g.write_refusal = aliasing_refusal(model, ranges, slot_of_accessor);
   struct Interval {
     uint32_t buffer;
     size_t begin, end, slot;
@@ -637,12 +887,15 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
   std::vector<Interval> intervals;
   for (size_t s = 0; s < ranges.size(); ++s)
     if (ranges[s].count > 0)
-      intervals.push_back({ranges[s].buffer, ranges[s].offset, ranges[s].offset + (ranges[s].count - 1) * ranges[s].stride + 12, s});
-  std::sort(intervals.begin(), intervals.end(),
-            [](const Interval& x, const Interval& y) { return std::tie(x.buffer, x.begin) < std::tie(y.buffer, y.begin); });
+      intervals.push_back({ranges[s].buffer, ranges[s].offset,
+                           ranges[s].offset + (ranges[s].count - 1) * ranges[s].stride + 12, s});
+  std::sort(intervals.begin(), intervals.end(), [](const Interval& x, const Interval& y) {
+    return std::tie(x.buffer, x.begin) < std::tie(y.buffer, y.begin);
+  });
   bool overlap = false;
   for (size_t i = 1; i < intervals.size(); ++i)
-    if (intervals[i].buffer == intervals[i - 1].buffer && intervals[i].begin < intervals[i - 1].end) overlap = true;
+    if (intervals[i].buffer == intervals[i - 1].buffer && intervals[i].begin < intervals[i - 1].end)
+      overlap = true;
   // (Sorted by begin, any overlap shows between neighbours only if ends are monotone; check all.)
   if (!overlap) {
     size_t max_end = 0;
@@ -685,31 +938,40 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     uint32_t global = 0;
     for (size_t s = 0; s < ranges.size(); ++s) {
       slot_base[s] = global;
-      for (size_t i = 0; i < ranges[s].count; ++i) elems.push_back({ranges[s].buffer, ranges[s].offset + i * ranges[s].stride, global++});
+      for (size_t i = 0; i < ranges[s].count; ++i)
+        elems.push_back({ranges[s].buffer, ranges[s].offset + i * ranges[s].stride, global++});
     }
     std::sort(elems.begin(), elems.end(), [](const Elem& x, const Elem& y) {
       return std::tie(x.buffer, x.offset, x.global) < std::tie(y.buffer, y.offset, y.global);
     });
     std::vector<uint32_t> rep(total);
     auto slot_of_global = [&](uint32_t e) {
-      return static_cast<size_t>(std::upper_bound(slot_base.begin(), slot_base.end(), e) - slot_base.begin() - 1);
+      return static_cast<size_t>(std::upper_bound(slot_base.begin(), slot_base.end(), e) -
+                                 slot_base.begin() - 1);
     };
     for (size_t i = 0; i < elems.size();) {
       size_t j = i;
-      while (j < elems.size() && elems[j].buffer == elems[i].buffer && elems[j].offset == elems[i].offset) rep[elems[j++].global] = elems[i].global;
-      if (j < elems.size() && elems[j].buffer == elems[i].buffer && elems[j].offset < elems[i].offset + 12)
-        return unsupported("POSITION accessors " + std::to_string(position_accessors[slot_of_global(elems[i].global)]) +
-                           " and " + std::to_string(position_accessors[slot_of_global(elems[j].global)]) +
-                           " overlap partially (elements at bytes " + std::to_string(elems[i].offset) + " and " +
-                           std::to_string(elems[j].offset) + " of buffer " + std::to_string(elems[i].buffer) +
-                           " share bytes): one byte cannot hold two coordinates");
+      while (j < elems.size() && elems[j].buffer == elems[i].buffer &&
+             elems[j].offset == elems[i].offset)
+        rep[elems[j++].global] = elems[i].global;
+      if (j < elems.size() && elems[j].buffer == elems[i].buffer &&
+          elems[j].offset < elems[i].offset + 12)
+        return unsupported(
+            "POSITION accessors " +
+            std::to_string(position_accessors[slot_of_global(elems[i].global)]) + " and " +
+            std::to_string(position_accessors[slot_of_global(elems[j].global)]) +
+            " overlap partially (elements at bytes " + std::to_string(elems[i].offset) + " and " +
+            std::to_string(elems[j].offset) + " of buffer " + std::to_string(elems[i].buffer) +
+            " share bytes): one byte cannot hold two coordinates");
       i = j;
     }
     std::vector<uint32_t> vertex_of(total);
-    for (uint32_t e = 0; e < total; ++e) vertex_of[e] = rep[e] == e ? vertex_count++ : vertex_of[rep[e]];
+    for (uint32_t e = 0; e < total; ++e)
+      vertex_of[e] = rep[e] == e ? vertex_count++ : vertex_of[rep[e]];
     for (size_t s = 0; s < ranges.size(); ++s) {
       GltfPositionAccessor& pa = g.positions[s];
-      pa.remap.assign(vertex_of.begin() + slot_base[s], vertex_of.begin() + slot_base[s] + pa.count);
+      pa.remap.assign(vertex_of.begin() + slot_base[s],
+                      vertex_of.begin() + slot_base[s] + pa.count);
     }
   }
   MeshFileState state;
@@ -737,7 +999,8 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
       auto items = jt::elements(text, *arr);
       if (!items || items->size() != 3) continue;
       bool numbers = true;
-      for (const jt::Span& it : *items) numbers = numbers && jt::kind_of(text, it) == jt::Kind::kNumber;
+      for (const jt::Span& it : *items)
+        numbers = numbers && jt::kind_of(text, it) == jt::Kind::kNumber;
       if (!numbers) continue;
       for (size_t c = 0; c < 3; ++c) {
         (which == 0 ? pa.min : pa.max)[c] = values[c];
@@ -747,9 +1010,11 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
     }
   }
 
-  // Triangles of every TRIANGLES / TRIANGLE_STRIP / TRIANGLE_FAN primitive, then instances
-  // (skipped when only the reservoir is asked for).
-  if (options.triangles) {
+  // Triangles of every TRIANGLES / TRIANGLE_STRIP / TRIANGLE_FAN primitive, then instances. When
+  // only the reservoir is asked for, everything is still validated (every command accepts and
+  // refuses the same files) but no triangle or instance is stored.
+  {
+    const bool build = options.triangles;
     std::vector<std::vector<std::pair<uint32_t, uint32_t>>> prim_tris(model.meshes.size());
     for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
       const auto& prims = model.meshes[mi].primitives;
@@ -759,28 +1024,41 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
         const int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
         auto it = p.attributes.find("POSITION");
         if (it == p.attributes.end()) continue;
-        if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
-          if (mode < 0 || mode > 6) return parse_error(where(mi, pi) + " has unknown mode " + std::to_string(mode));
+        if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+            mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+          if (mode < 0 || mode > 6)
+            return parse_error(where(mi, pi) + " has unknown mode " + std::to_string(mode));
           continue;  // points and lines: no triangles
         }
-        const GltfPositionAccessor& pa = g.positions[static_cast<size_t>(slot_of_accessor[static_cast<size_t>(it->second)])];
+        const GltfPositionAccessor& pa =
+            g.positions[static_cast<size_t>(slot_of_accessor[static_cast<size_t>(it->second)])];
         // Indices are read in place from the buffer (no copy): validated in one pass, then used.
         size_t index_count = pa.count, isize = 0, ioffset = 0, istride = 0;
         const unsigned char* idata = nullptr;
         if (p.indices >= 0) {
           if (static_cast<size_t>(p.indices) >= model.accessors.size())
-            return parse_error(where(mi, pi) + " indices refer to accessor " + std::to_string(p.indices) + ", which does not exist");
+            return parse_error(where(mi, pi) + " indices refer to accessor " +
+                               std::to_string(p.indices) + ", which does not exist");
           const tinygltf::Accessor& ia = model.accessors[static_cast<size_t>(p.indices)];
           switch (ia.componentType) {
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: isize = 1; break;
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: isize = 2; break;
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: isize = 4; break;
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+              isize = 1;
+              break;
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+              isize = 2;
+              break;
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+              isize = 4;
+              break;
             default:
-              return parse_error(where(mi, pi) + " indices have component type " + component_name(ia.componentType) +
+              return parse_error(where(mi, pi) + " indices have component type " +
+                                 component_name(ia.componentType) +
                                  " (must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT)");
           }
-          if (ia.type != TINYGLTF_TYPE_SCALAR) return parse_error(where(mi, pi) + " indices are not SCALAR");
-          if (ia.sparse.isSparse) return unsupported(where(mi, pi) + " has sparse indices (densify them first)");
+          if (ia.type != TINYGLTF_TYPE_SCALAR)
+            return parse_error(where(mi, pi) + " indices are not SCALAR");
+          if (ia.sparse.isSparse)
+            return unsupported(where(mi, pi) + " has sparse indices (densify them first)");
           auto r = element_range(model, p.indices, isize, "indices of " + where(mi, pi));
           if (!r) return parse_error(r.error().message);
           idata = buffer_data(r->buffer);
@@ -793,7 +1071,8 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
           if (isize == 0) return static_cast<uint32_t>(i);
           const unsigned char* q = idata + ioffset + i * istride;
           switch (isize) {
-            case 1: return *q;
+            case 1:
+              return *q;
             case 2: {
               uint16_t s;
               std::memcpy(&s, q, 2);
@@ -809,22 +1088,28 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
         if (isize != 0)
           for (size_t i = 0; i < index_count; ++i)
             if (const uint32_t v = index_at(i); v >= pa.count)
-              return parse_error(where(mi, pi) + " index " + std::to_string(i) + " is " + std::to_string(v) +
-                                 ", out of range for its " + std::to_string(pa.count) + " positions");
+              return parse_error(where(mi, pi) + " index " + std::to_string(i) + " is " +
+                                 std::to_string(v) + ", out of range for its " +
+                                 std::to_string(pa.count) + " positions");
+        if (!build) continue;
         const uint32_t first = static_cast<uint32_t>(mesh.triangles.size() / 3);
         // Room for this primitive's triangles (validated counts only; geometric growth).
-        const size_t need = mesh.triangles.size() + (mode == TINYGLTF_MODE_TRIANGLES ? index_count : 3 * index_count);
-        if (need > mesh.triangles.capacity()) reserve_large(mesh.triangles, std::max(need, 2 * mesh.triangles.capacity()));
+        const size_t need = mesh.triangles.size() +
+                            (mode == TINYGLTF_MODE_TRIANGLES ? index_count : 3 * index_count);
+        if (need > mesh.triangles.capacity())
+          reserve_large(mesh.triangles, std::max(need, 2 * mesh.triangles.capacity()));
         auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
           mesh.triangles.push_back(pa.vertex(a));
           mesh.triangles.push_back(pa.vertex(b));
           mesh.triangles.push_back(pa.vertex(c));
         };
         if (mode == TINYGLTF_MODE_TRIANGLES) {
-          for (size_t i = 0; i + 3 <= index_count; i += 3) emit(index_at(i), index_at(i + 1), index_at(i + 2));
+          for (size_t i = 0; i + 3 <= index_count; i += 3)
+            emit(index_at(i), index_at(i + 1), index_at(i + 2));
         } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
           for (size_t i = 0; i + 3 <= index_count; ++i) {
-            const uint32_t a = index_at(i), b = index_at(i + 1 + (i % 2)), c = index_at(i + 2 - (i % 2));
+            const uint32_t a = index_at(i), b = index_at(i + 1 + (i % 2)),
+                           c = index_at(i + 2 - (i % 2));
             if (a != b && b != c && a != c) emit(a, b, c);
           }
         } else if (index_count > 0) {
@@ -834,7 +1119,8 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
             if (a != b && b != c && a != c) emit(a, b, c);
           }
         }
-        if (mesh.triangles.size() / 3 >= std::numeric_limits<uint32_t>::max()) return unsupported("more than 2^32 - 1 triangles");
+        if (mesh.triangles.size() / 3 >= std::numeric_limits<uint32_t>::max())
+          return unsupported("more than 2^32 - 1 triangles");
         prim_tris[mi][pi] = {first, static_cast<uint32_t>(mesh.triangles.size() / 3) - first};
       }
     }
@@ -849,7 +1135,8 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
       std::vector<char> is_child(model.nodes.size(), 0);
       for (const auto& n : model.nodes)
         for (int c : n.children)
-          if (c >= 0 && static_cast<size_t>(c) < model.nodes.size()) is_child[static_cast<size_t>(c)] = 1;
+          if (c >= 0 && static_cast<size_t>(c) < model.nodes.size())
+            is_child[static_cast<size_t>(c)] = 1;
       root_lists.emplace_back();
       for (size_t i = 0; i < model.nodes.size(); ++i)
         if (!is_child[i]) root_lists.back().push_back(static_cast<int>(i));
@@ -863,18 +1150,22 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
         auto [ni, parent] = stack.back();
         stack.pop_back();
         if (ni < 0 || static_cast<size_t>(ni) >= model.nodes.size())
-          return parse_error("the scene refers to node " + std::to_string(ni) + ", which does not exist");
+          return parse_error("the scene refers to node " + std::to_string(ni) +
+                             ", which does not exist");
         if (visited[static_cast<size_t>(ni)])
-          return parse_error("node " + std::to_string(ni) + " is reached twice in one scene (nodes must form a tree)");
+          return parse_error("node " + std::to_string(ni) +
+                             " is reached twice in one scene (nodes must form a tree)");
         visited[static_cast<size_t>(ni)] = 1;
         const tinygltf::Node& node = model.nodes[static_cast<size_t>(ni)];
         const Mat4 world = mul(parent, local_transform(node));
         if (node.mesh >= 0) {
           if (static_cast<size_t>(node.mesh) >= model.meshes.size())
-            return parse_error("node " + std::to_string(ni) + " refers to mesh " + std::to_string(node.mesh) + ", which does not exist");
+            return parse_error("node " + std::to_string(ni) + " refers to mesh " +
+                               std::to_string(node.mesh) + ", which does not exist");
           std::vector<Mat4> transforms;
           auto gpu = node.extensions.find("EXT_mesh_gpu_instancing");
-          if (gpu != node.extensions.end() && gpu->second.IsObject() && gpu->second.Has("attributes")) {
+          if (gpu != node.extensions.end() && gpu->second.IsObject() &&
+              gpu->second.Has("attributes")) {
             const tinygltf::Value& attrs = gpu->second.Get("attributes");
             std::vector<float> t, r, s;
             size_t n = 0;
@@ -882,17 +1173,22 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
             const char* names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
             std::vector<float>* outs[3] = {&t, &r, &s};
             for (int k = 0; k < 3; ++k) {
-              if (!attrs.IsObject() || !attrs.Has(names[k]) || !attrs.Get(names[k]).IsNumber()) continue;
-              const std::string what = "node " + std::to_string(ni) + " EXT_mesh_gpu_instancing " + names[k];
-              auto v = read_float_accessor(model, attrs.Get(names[k]).GetNumberAsInt(), k == 1 ? 4 : 3, what);
+              if (!attrs.IsObject() || !attrs.Has(names[k]) || !attrs.Get(names[k]).IsNumber())
+                continue;
+              const std::string what =
+                  "node " + std::to_string(ni) + " EXT_mesh_gpu_instancing " + names[k];
+              auto v = read_float_accessor(model, attrs.Get(names[k]).GetNumberAsInt(),
+                                           k == 1 ? 4 : 3, what);
               if (!v) return parse_error(v.error().message);
               const size_t count = v->size() / (k == 1 ? 4 : 3);
-              if (any && count != n) return parse_error(what + " has a different count from the other attributes");
+              if (any && count != n)
+                return parse_error(what + " has a different count from the other attributes");
               n = count;
               any = true;
               *outs[k] = std::move(*v);
             }
-            if (n > kMaxInstances) return unsupported("more than 2^24 GPU instances on node " + std::to_string(ni));
+            if (n > kMaxInstances)
+              return unsupported("more than 2^24 GPU instances on node " + std::to_string(ni));
             for (size_t i = 0; i < n; ++i) {
               double td[3] = {0, 0, 0}, qd[4] = {0, 0, 0, 1}, sd[3] = {1, 1, 1};
               for (size_t c = 0; c < 3; ++c) {
@@ -908,10 +1204,12 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
             transforms.push_back(world);
           }
           for (const Mat4& tf : transforms) {
+            if (!build) break;
             const auto& prims = prim_tris[static_cast<size_t>(node.mesh)];
             for (const auto& [first, count] : prims) {
               if (count == 0) continue;
-              if (mesh.instances.size() >= kMaxInstances) return unsupported("more than 2^24 instances");
+              if (mesh.instances.size() >= kMaxInstances)
+                return unsupported("more than 2^24 instances");
               Instance inst;
               inst.transform = to_float(tf);
               inst.first_triangle = first;
@@ -921,14 +1219,16 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
             }
           }
         }
-        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
+        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c)
+          stack.push_back({*c, world});
       }
     }
   }
 
   // Keep the bytes of data-URI and external buffers; the GLB BIN stays inside `bytes`.
   for (size_t i = 0; i < g.buffers.size(); ++i)
-    if (g.buffers[i].kind != GltfBuffer::Kind::kGlbBin) g.buffers[i].data = std::move(model.buffers[i].data);
+    if (g.buffers[i].kind != GltfBuffer::Kind::kGlbBin)
+      g.buffers[i].data = std::move(model.buffers[i].data);
   g.file = std::move(bytes);
   state.gltf = std::move(state_gltf);
   return state;
@@ -939,13 +1239,15 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
 namespace {
 
 struct BuiltGltf {
-  std::string json;                          // the edited JSON text (.gltf: the whole file)
+  std::string json;  // the edited JSON text (.gltf: the whole file)
   // Per changed buffer, its new bytes (GLB BIN: the whole chunk payload, padding included), either
   // as `pieces` (spans of the input bytes and of Mesh::positions, no copy) or as a `patched` copy;
   // both empty if the buffer is unchanged.
   std::vector<std::vector<uint8_t>> patched;
   std::vector<std::vector<std::span<const uint8_t>>> pieces;
-  std::vector<fs::path> sidecar;             // per buffer: output file of a changed external buffer
+  std::vector<fs::path> sidecar;      // per buffer: output file of a changed external buffer
+  std::vector<char> sidecar_replace;  // per buffer: the sidecar may replace an existing file
+  std::vector<fs::path> protect;      // files the write must refuse (the inputs)
 
   std::vector<std::span<const uint8_t>> bytes_of(size_t i) const {
     if (!pieces[i].empty()) return pieces[i];
@@ -955,12 +1257,44 @@ struct BuiltGltf {
 
 bool float_equal_as_float(double stored, float now) { return static_cast<float>(stored) == now; }
 
+// True when `out` is an existing .gltf whose buffers or images refer to `file`: a file that output
+// wrote beside itself, which a new save of the same output may replace.
+bool referenced_by_existing_gltf(const fs::path& out, const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(out, ec) || !fs::exists(file, ec)) return false;
+  auto size = regular_file_size(out);
+  if (!size || *size > (uint64_t{64} << 20)) return false;
+  auto bytes = read_file(out);
+  if (!bytes) return false;
+  const std::string_view text(reinterpret_cast<const char*>(bytes->data()), bytes->size());
+  auto root = jt::document(text);
+  if (!root || jt::kind_of(text, *root) != jt::Kind::kObject) return false;
+  const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  for (const char* key : {"buffers", "images"}) {
+    auto arr = jt::member(text, *root, key);
+    if (!arr || jt::kind_of(text, *arr) != jt::Kind::kArray) continue;
+    auto items = jt::elements(text, *arr);
+    if (!items) continue;
+    for (const jt::Span it : *items) {
+      if (jt::kind_of(text, it) != jt::Kind::kObject) continue;
+      auto uri = jt::member(text, it, "uri");
+      if (!uri) continue;
+      auto value = jt::string_value(text, *uri);
+      if (!value || value->empty() || is_data_uri(*value) || has_scheme(*value)) continue;
+      if (same_file(dir / percent_decode(*value), file)) return true;
+    }
+  }
+  return false;
+}
+
 // zero_copy: a changed GLB BIN or external buffer whose POSITION accessors are all tightly packed
 // (stride 12) and not aliased is given as pieces (its POSITION runs are exactly the bytes of
 // Mesh::positions): no copy of the buffer, which for a large file is most of the save time.
-Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, const MeshFile::SaveOptions& options,
-                             bool zero_copy) {
+Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out,
+                             const MeshFile::SaveOptions& options, bool zero_copy) {
   const GltfState& g = *state.gltf;
+  if (!g.write_refusal.empty())
+    return Error{Status::kUnsupported, file_prefix(state.path) + g.write_refusal};
   const std::string_view text = g.json_text();
   const std::vector<float>& pos = state.mesh.positions;
   const std::string out_prefix = file_prefix(out);
@@ -979,8 +1313,9 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
       if (std::memcmp(p, data + pa.offset + i * pa.stride, 12) != 0) {
         changed = true;
         if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
-          return Error{Status::kInvalidMesh, out_prefix + "vertex " + std::to_string(pa.vertex(i)) +
-                                                 " has a non-finite position; refusing to write it"};
+          return Error{Status::kInvalidMesh,
+                       out_prefix + "vertex " + std::to_string(pa.vertex(i)) +
+                           " has a non-finite position; refusing to write it"};
       }
       for (int c = 0; c < 3; ++c) {
         if (std::isnan(p[c])) continue;
@@ -996,7 +1331,8 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
         const float now = which == 0 ? mn[c] : mx[c];
         if (float_equal_as_float((which == 0 ? pa.min : pa.max)[c], now)) continue;
         if (!std::isfinite(now))
-          return Error{Status::kInvalidMesh, out_prefix + "POSITION accessor " + std::to_string(pa.accessor) +
+          return Error{Status::kInvalidMesh, out_prefix + "POSITION accessor " +
+                                                 std::to_string(pa.accessor) +
                                                  " would get a non-finite min/max"};
         edits.push_back({(which == 0 ? pa.min_token : pa.max_token)[c], json_number(now)});
       }
@@ -1007,6 +1343,7 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
   built.patched.resize(g.buffers.size());
   built.pieces.resize(g.buffers.size());
   built.sidecar.resize(g.buffers.size());
+  built.sidecar_replace.resize(g.buffers.size(), 0);
   size_t changed_external = 0;
   for (size_t i = 0; i < g.buffers.size(); ++i)
     if (buffer_changed[i] && g.buffers[i].kind == GltfBuffer::Kind::kExternal) ++changed_external;
@@ -1020,14 +1357,21 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
     for (const fs::path& in : inputs) {
       if (!same_file(target, in)) continue;
       if (options.allow_overwrite_input && same_file(in, allowed_self)) continue;
-      return Error{Status::kInvalidArgument,
-                   file_prefix(target) + "refusing to overwrite " + in.string() +
-                       (same_file(in, state.path) ? " (the input file)" : ", which the input refers to") +
-                       " (write elsewhere, or set SaveOptions::allow_overwrite_input to replace the input itself)"};
+      return Error{
+          Status::kInvalidArgument,
+          file_prefix(target) + "refusing to overwrite " + in.string() +
+              (same_file(in, state.path) ? " (the input file)" : ", which the input refers to") +
+              " (write elsewhere, or set SaveOptions::allow_overwrite_input to replace the input "
+              "itself)"};
     }
     return {};
   };
   if (auto r = check_target(out, state.path); !r) return r.error();
+  built.protect = options.protect;
+  if (!options.allow_overwrite_input)
+    built.protect.insert(built.protect.end(), inputs.begin(), inputs.end());
+  else if (!same_file(out, state.path))
+    built.protect.insert(built.protect.end(), inputs.begin(), inputs.end());
 
   const fs::path out_dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
   const fs::path in_dir = state.path.has_parent_path() ? state.path.parent_path() : fs::path(".");
@@ -1052,9 +1396,14 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
     if (b.kind == GltfBuffer::Kind::kExternal) {
       if (buffer_changed[i]) {
         const std::string name =
-            out.stem().string() + (changed_external == 1 ? std::string(".bin") : "_" + std::to_string(i) + ".bin");
+            out.stem().string() +
+            (changed_external == 1 ? std::string(".bin") : "_" + std::to_string(i) + ".bin");
         built.sidecar[i] = out_dir / name;
         if (auto r = check_target(built.sidecar[i], b.file); !r) return r.error();
+        built.sidecar_replace[i] =
+            options.replace_other_files ||
+            (options.allow_overwrite_input && same_file(built.sidecar[i], b.file)) ||
+            referenced_by_existing_gltf(out, built.sidecar[i]);
         uri_edit(b.uri, percent_encode_path(name));
       } else if (!same_dir) {
         uri_edit(b.uri, relative_uri(b.file));
@@ -1084,7 +1433,8 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
     size_t at = 0;
     for (const GltfPositionAccessor* pa : runs) {  // not aliased: the runs do not overlap
       if (pa->offset > at) pieces.push_back(src.subspan(at, pa->offset - at));
-      pieces.push_back(std::span(pos_bytes + size_t{pa->first_vertex} * 12, size_t{pa->count} * 12));
+      pieces.push_back(
+          std::span(pos_bytes + size_t{pa->first_vertex} * 12, size_t{pa->count} * 12));
       at = pa->offset + size_t{pa->count} * 12;
     }
     if (at < src.size()) pieces.push_back(src.subspan(at));
@@ -1101,7 +1451,8 @@ Result<BuiltGltf> build_gltf(const MeshFileState& state, const fs::path& out, co
   for (const GltfPositionAccessor& pa : g.positions) {
     if (!buffer_changed[pa.buffer] || !built.pieces[pa.buffer].empty()) continue;
     uint8_t* dst = built.patched[pa.buffer].data() + pa.offset;
-    for (uint32_t i = 0; i < pa.count; ++i) std::memcpy(dst + i * pa.stride, &pos[size_t{pa.vertex(i)} * 3], 12);
+    for (uint32_t i = 0; i < pa.count; ++i)
+      std::memcpy(dst + i * pa.stride, &pos[size_t{pa.vertex(i)} * 3], 12);
   }
   for (size_t i = 0; i < g.buffers.size(); ++i) {
     const GltfBuffer& b = g.buffers[i];
@@ -1126,13 +1477,15 @@ struct GlbPieces {
   std::vector<std::span<const uint8_t>> rest;
 };
 
-GlbPieces assemble_glb(const GltfState& g, std::string json, const std::vector<std::span<const uint8_t>>& bin_payload,
-                       bool json_changed, size_t original_json_chunk_end) {
+GlbPieces assemble_glb(const GltfState& g, std::string json,
+                       const std::vector<std::span<const uint8_t>>& bin_payload, bool json_changed,
+                       size_t original_json_chunk_end) {
   // bin_payload: empty, or pieces of the new BIN chunk payload (same total size as the old one).
   GlbPieces out;
   const std::span<const uint8_t> file(g.file);
   if (!json_changed) {
-    out.head.assign(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(original_json_chunk_end));
+    out.head.assign(file.begin(),
+                    file.begin() + static_cast<std::ptrdiff_t>(original_json_chunk_end));
   } else {
     while (!json.empty() && json.back() == ' ') json.pop_back();
     while (json.size() % 4 != 0) json += ' ';
@@ -1143,7 +1496,8 @@ GlbPieces assemble_glb(const GltfState& g, std::string json, const std::vector<s
     out.head.insert(out.head.end(), json.begin(), json.end());
   }
   if (g.bin_size > 0 && !bin_payload.empty()) {
-    out.rest.push_back(file.subspan(original_json_chunk_end, g.bin_begin - original_json_chunk_end));
+    out.rest.push_back(
+        file.subspan(original_json_chunk_end, g.bin_begin - original_json_chunk_end));
     out.rest.insert(out.rest.end(), bin_payload.begin(), bin_payload.end());
     out.rest.push_back(file.subspan(g.bin_begin + g.bin_size));
   } else {
@@ -1163,30 +1517,36 @@ size_t json_chunk_end(const GltfState& g) {
 
 }  // namespace
 
-Result<void> save_gltf(const MeshFileState& state, const fs::path& out, const MeshFile::SaveOptions& options) {
+Result<void> save_gltf(const MeshFileState& state, const fs::path& out,
+                       const MeshFile::SaveOptions& options) {
   const GltfState& g = *state.gltf;
   auto built = build_gltf(state, out, options, /*zero_copy=*/true);
   if (!built) return built.error();
   std::vector<OutputFile> files;
   for (size_t i = 0; i < g.buffers.size(); ++i)
-    if (!built->sidecar[i].empty()) files.push_back({built->sidecar[i], built->bytes_of(i)});
+    if (!built->sidecar[i].empty())
+      files.push_back({built->sidecar[i], built->bytes_of(i), built->sidecar_replace[i] != 0});
   GlbPieces glb;
   if (state.format == FileFormat::kGlb) {
     const bool json_changed = built->json != g.json_text();
     std::vector<std::span<const uint8_t>> bin;
     for (size_t i = 0; i < g.buffers.size(); ++i)
-      if (g.buffers[i].kind == GltfBuffer::Kind::kGlbBin && (!built->patched[i].empty() || !built->pieces[i].empty()))
+      if (g.buffers[i].kind == GltfBuffer::Kind::kGlbBin &&
+          (!built->patched[i].empty() || !built->pieces[i].empty()))
         bin = built->bytes_of(i);
     glb = assemble_glb(g, built->json, bin, json_changed, json_chunk_end(g));
-    if (glb.head.size() + (g.file.size() - json_chunk_end(g)) > std::numeric_limits<uint32_t>::max())
+    if (glb.head.size() + (g.file.size() - json_chunk_end(g)) >
+        std::numeric_limits<uint32_t>::max())
       return Error{Status::kUnsupported, file_prefix(out) + "the GLB would exceed 4 GiB"};
     OutputFile f{out, {glb.head}};
     for (auto s : glb.rest) f.pieces.push_back(s);
     files.push_back(std::move(f));
   } else {
-    files.push_back({out, {std::span(reinterpret_cast<const uint8_t*>(built->json.data()), built->json.size())}});
+    files.push_back(
+        {out,
+         {std::span(reinterpret_cast<const uint8_t*>(built->json.data()), built->json.size())}});
   }
-  return write_files_atomically(files);
+  return write_files_atomically(files, built->protect);
 }
 
 // ---- derived writers -----------------------------------------------------------------------
@@ -1230,10 +1590,13 @@ std::vector<uint8_t> build_glb(const std::string& json_text_in, std::span<const 
 
 }  // namespace
 
-Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::path& out, std::span<const float> rgb,
-                                          std::span<const float> ao) {
+Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::path& out,
+                                          std::span<const float> rgb, std::span<const float> ao,
+                                          const MeshFile::SaveOptions& options_in) {
   const GltfState& g = *state.gltf;
-  auto built = build_gltf(state, out, MeshFile::SaveOptions{}, /*zero_copy=*/false);
+  MeshFile::SaveOptions options = options_in;
+  options.allow_overwrite_input = false;
+  auto built = build_gltf(state, out, options, /*zero_copy=*/false);
   if (!built) return built.error();
   nlohmann::json doc;
   try {
@@ -1267,7 +1630,8 @@ Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::
     }
   }
   if (extra.empty())
-    return Error{Status::kInvalidArgument, file_prefix(state.path) + "no POSITION accessor to attach colours to"};
+    return Error{Status::kInvalidArgument,
+                 file_prefix(state.path) + "no POSITION accessor to attach colours to"};
 
   // Where the data goes: the GLB BIN buffer (appended), else a new buffer.
   std::vector<OutputFile> files;
@@ -1282,7 +1646,9 @@ Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::
     auto& buffers = doc["buffers"];
     if (glb_bin) {
       const std::span<const uint8_t> old =
-          built->patched[0].empty() ? g.buffer_bytes(0) : std::span<const uint8_t>(built->patched[0]).first(g.buffers[0].byte_length);
+          built->patched[0].empty()
+              ? g.buffer_bytes(0)
+              : std::span<const uint8_t>(built->patched[0]).first(g.buffers[0].byte_length);
       bin.assign(old.begin(), old.end());
       pad4(bin);
       base_offset = bin.size();
@@ -1301,10 +1667,12 @@ Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::
         b["uri"] = percent_encode_path(name);
         bool clash = same_file(colors_file, state.path);
         for (const GltfBuffer& gb : g.buffers)
-          clash = clash || (gb.kind == GltfBuffer::Kind::kExternal && same_file(colors_file, gb.file));
+          clash =
+              clash || (gb.kind == GltfBuffer::Kind::kExternal && same_file(colors_file, gb.file));
         for (const GltfExternalRef& im : g.images) clash = clash || same_file(colors_file, im.file);
         if (clash)
-          return Error{Status::kInvalidArgument, file_prefix(colors_file) + "would overwrite a file the input uses"};
+          return Error{Status::kInvalidArgument,
+                       file_prefix(colors_file) + "would overwrite a file the input uses"};
       }
       buffer_index = buffers.is_array() ? buffers.size() : 0;
       buffers.push_back(b);
@@ -1323,7 +1691,8 @@ Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::
     const size_t color_view = add_view(0, colors_size, 12);
     const size_t ao_view = ao.empty() ? 0 : add_view(colors_size, extra.size() - colors_size, 4);
     auto& accessors = doc["accessors"];
-    std::map<uint32_t, std::pair<size_t, size_t>> new_accessors;  // position accessor -> (color, ao)
+    std::map<uint32_t, std::pair<size_t, size_t>>
+        new_accessors;  // position accessor -> (color, ao)
     for (size_t s = 0; s < g.positions.size(); ++s) {
       const GltfPositionAccessor& pa = g.positions[s];
       if (pa.count == 0) continue;
@@ -1363,38 +1732,56 @@ Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const fs::
       }
     json = doc.dump();
     for (size_t i = 0; i < g.buffers.size(); ++i)
-      if (!built->sidecar[i].empty()) files.push_back({built->sidecar[i], {built->patched[i]}});
-    if (!colors_file.empty()) files.push_back({colors_file, {extra}});
+      if (!built->sidecar[i].empty())
+        files.push_back({built->sidecar[i], {built->patched[i]}, built->sidecar_replace[i] != 0});
+    if (!colors_file.empty())
+      files.push_back(
+          {colors_file,
+           {extra},
+           options.replace_other_files || referenced_by_existing_gltf(out, colors_file)});
     if (state.format == FileFormat::kGlb) {
       // Keep chunks that follow BIN (or JSON when there is no BIN) as they are.
       const size_t after = g.bin_size > 0 ? g.bin_begin + g.bin_size : json_chunk_end(g);
       const std::span<const uint8_t> trailing = std::span(g.file).subspan(after);
-      std::span<const uint8_t> bin_span = glb_bin ? std::span<const uint8_t>(bin) : std::span<const uint8_t>();
+      std::span<const uint8_t> bin_span =
+          glb_bin ? std::span<const uint8_t>(bin) : std::span<const uint8_t>();
       if (!glb_bin && g.bin_size > 0) bin_span = std::span(g.file).subspan(g.bin_begin, g.bin_size);
-      if (28 + json.size() + bin_span.size() + trailing.size() > std::numeric_limits<uint32_t>::max())
+      if (28 + json.size() + bin_span.size() + trailing.size() >
+          std::numeric_limits<uint32_t>::max())
         return Error{Status::kUnsupported, file_prefix(out) + "the GLB would exceed 4 GiB"};
       glb = build_glb(json, bin_span, trailing);
       files.push_back({out, {glb}});
     } else {
-      files.push_back({out, {std::span(reinterpret_cast<const uint8_t*>(json.data()), json.size())}});
+      files.push_back(
+          {out, {std::span(reinterpret_cast<const uint8_t*>(json.data()), json.size())}});
     }
   } catch (const std::exception& e) {
     return Error{Status::kParseError, file_prefix(state.path) + "JSON: " + e.what()};
   }
-  return write_files_atomically(files);
+  return write_files_atomically(files, built->protect);
 }
 
-Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<FragmentMesh>& fragments) {
+Result<void> write_fragments_glb_impl(const fs::path& out,
+                                      const std::vector<FragmentMesh>& fragments,
+                                      const WriteOptions& options) {
   auto invalid = [&](size_t f, const std::string& what) {
-    return Error{Status::kInvalidArgument, "write_fragments_glb: fragment " + std::to_string(f) + ": " + what};
+    return Error{Status::kInvalidArgument,
+                 "write_fragments_glb: fragment " + std::to_string(f) + ": " + what};
   };
   std::vector<uint8_t> bin;
   nlohmann::json doc;
   doc["asset"] = {{"version", "2.0"}, {"generator", "meshbits"}};
   doc["scene"] = 0;
-  doc["materials"] = nlohmann::json::array(
-      {{{"name", "surface"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.8}}}},
-       {{"name", "interior"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.8, 0.3, 0.2, 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}});
+  doc["materials"] = nlohmann::json::array({{{"name", "surface"},
+                                             {"pbrMetallicRoughness",
+                                              {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}},
+                                               {"metallicFactor", 0.0},
+                                               {"roughnessFactor", 0.8}}}},
+                                            {{"name", "interior"},
+                                             {"pbrMetallicRoughness",
+                                              {{"baseColorFactor", {0.8, 0.3, 0.2, 1.0}},
+                                               {"metallicFactor", 0.0},
+                                               {"roughnessFactor", 1.0}}}}});
   auto& nodes = doc["nodes"] = nlohmann::json::array();
   auto& meshes = doc["meshes"] = nlohmann::json::array();
   auto& accessors = doc["accessors"] = nlohmann::json::array();
@@ -1405,7 +1792,8 @@ Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<Fra
     const FragmentMesh& fm = fragments[f];
     if (fm.positions.size() % 3 != 0) return invalid(f, "positions size is not a multiple of 3");
     if (fm.triangles.size() % 3 != 0) return invalid(f, "triangles size is not a multiple of 3");
-    if (fm.interior.size() != fm.triangles.size() / 3) return invalid(f, "interior needs one flag per triangle");
+    if (fm.interior.size() != fm.triangles.size() / 3)
+      return invalid(f, "interior needs one flag per triangle");
     const size_t nv = fm.positions.size() / 3;
     for (float x : fm.positions)
       if (!std::isfinite(x)) return invalid(f, "non-finite position");
@@ -1425,7 +1813,10 @@ Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<Fra
           mx[c] = std::max(mx[c], fm.positions[3 * v + c]);
         }
       pad4(bin);
-      views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", fm.positions.size() * 4}, {"target", 34962}});
+      views.push_back({{"buffer", 0},
+                       {"byteOffset", bin.size()},
+                       {"byteLength", fm.positions.size() * 4},
+                       {"target", 34962}});
       append_floats(bin, fm.positions.data(), fm.positions.size());
       // min/max as doubles equal to the float values: nlohmann prints them round-trip exactly.
       accessors.push_back({{"bufferView", views.size() - 1},
@@ -1439,10 +1830,14 @@ Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<Fra
       for (uint8_t kind = 0; kind < 2; ++kind) {
         part.clear();
         for (size_t t = 0; t < fm.interior.size(); ++t)
-          if ((fm.interior[t] != 0 ? 1 : 0) == kind) part.insert(part.end(), &fm.triangles[3 * t], &fm.triangles[3 * t] + 3);
+          if ((fm.interior[t] != 0 ? 1 : 0) == kind)
+            part.insert(part.end(), &fm.triangles[3 * t], &fm.triangles[3 * t] + 3);
         if (part.empty()) continue;
         pad4(bin);
-        views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", part.size() * 4}, {"target", 34963}});
+        views.push_back({{"buffer", 0},
+                         {"byteOffset", bin.size()},
+                         {"byteLength", part.size() * 4},
+                         {"target", 34963}});
         const size_t at = bin.size();
         bin.resize(at + part.size() * 4);
         std::memcpy(bin.data() + at, part.data(), part.size() * 4);
@@ -1450,7 +1845,10 @@ Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<Fra
                              {"componentType", TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT},
                              {"count", part.size()},
                              {"type", "SCALAR"}});
-        prims.push_back({{"attributes", {{"POSITION", pos_acc}}}, {"indices", accessors.size() - 1}, {"material", kind}, {"mode", 4}});
+        prims.push_back({{"attributes", {{"POSITION", pos_acc}}},
+                         {"indices", accessors.size() - 1},
+                         {"material", kind},
+                         {"mode", 4}});
       }
       nlohmann::json mesh;
       if (!fm.name.empty()) mesh["name"] = fm.name;
@@ -1475,13 +1873,15 @@ Result<void> write_fragments_glb_impl(const fs::path& out, const std::vector<Fra
   } catch (const std::exception& e) {
     return Error{Status::kInvalidArgument, std::string("write_fragments_glb: ") + e.what()};
   }
-  return write_file_atomically(out, glb);
+  return write_file_atomically(out, glb, options);
 }
 
 }  // namespace meshbits::detail
 
 namespace meshbits {
-Result<void> write_fragments_glb(const std::filesystem::path& out, const std::vector<FragmentMesh>& fragments) {
-  return detail::write_fragments_glb_impl(out, fragments);
+Result<void> write_fragments_glb(const std::filesystem::path& out,
+                                 const std::vector<FragmentMesh>& fragments,
+                                 const WriteOptions& options) {
+  return detail::write_fragments_glb_impl(out, fragments, options);
 }
 }  // namespace meshbits

@@ -19,12 +19,19 @@ namespace meshbits::detail {
 struct OutputFile {
   std::filesystem::path path;
   std::vector<std::span<const uint8_t>> pieces;
+  bool replace_existing = true;  // false: an existing file at `path` is refused
 };
 
-// Write every file to a temporary in its own directory, then rename them into place. If any
-// temporary cannot be written, all temporaries are removed and no output is touched. A rename
-// failure (rare: e.g. the directory vanished) removes the temporaries not yet renamed.
-Result<void> write_files_atomically(const std::vector<OutputFile>& files);
+// Write every file as write_file_atomically() does: each to a temporary in its own directory,
+// then rename them into place. If any temporary cannot be written, all temporaries are removed
+// and no output is touched. A rename failure (rare: e.g. the directory vanished) removes the
+// temporaries not yet renamed. Every target is checked (protect, replace_existing, special
+// files) before anything is written; a stream target is allowed only for a single file.
+Result<void> write_files_atomically(const std::vector<OutputFile>& files,
+                                    const std::vector<std::filesystem::path>& protect = {});
+
+// Tests: use named temporaries (the fallback where O_TMPFILE is missing) for every write.
+void use_named_temporaries_for_tests(bool on);
 
 // Large buffers. On this kind of machine (a VM) a freshly touched 4 KiB page costs ~18 us, i.e.
 // ~4.7 ms per MB: for a 37 MB GLB the page faults of the few big buffers, not the copying, are
@@ -72,10 +79,10 @@ struct GltfPositionAccessor {
   size_t offset = 0;      // byte offset of element 0 in the buffer
   size_t stride = 12;
   uint32_t count = 0;
-  uint32_t first_vertex = 0;      // vertex of element i: first_vertex + i ...
-  std::vector<uint32_t> remap;    // ... or remap[i] when accessors alias each other's bytes
+  uint32_t first_vertex = 0;    // vertex of element i: first_vertex + i ...
+  std::vector<uint32_t> remap;  // ... or remap[i] when accessors alias each other's bytes
   bool has_min = false, has_max = false;
-  std::array<double, 3> min{}, max{};              // as written in the file
+  std::array<double, 3> min{}, max{};                       // as written in the file
   std::array<json_text::Span, 3> min_token{}, max_token{};  // each component's number token
 
   uint32_t vertex(uint32_t i) const { return remap.empty() ? first_vertex + i : remap[i]; }
@@ -89,13 +96,17 @@ struct GltfState {
   std::vector<GltfBuffer> buffers;
   std::vector<GltfExternalRef> images;
   std::vector<GltfPositionAccessor> positions;
+  // Non-empty: why the positions cannot be written without changing other data (they share bytes
+  // with it); save() refuses with this message.
+  std::string write_refusal;
 
   std::string_view json_text() const {
     return {reinterpret_cast<const char*>(file.data()) + json.begin, json.size()};
   }
   std::span<const uint8_t> buffer_bytes(size_t i) const {
     const GltfBuffer& b = buffers[i];
-    if (b.kind == GltfBuffer::Kind::kGlbBin) return std::span(file).subspan(bin_begin, b.byte_length);
+    if (b.kind == GltfBuffer::Kind::kGlbBin)
+      return std::span(file).subspan(bin_begin, b.byte_length);
     return b.data;
   }
 };
@@ -103,8 +114,8 @@ struct GltfState {
 // ---- OBJ -----------------------------------------------------------------------------------
 
 struct ObjState {
-  std::vector<uint8_t> file;       // the .obj bytes as read
-  std::vector<float> original;     // x,y,z per vertex as parsed
+  std::vector<uint8_t> file;           // the .obj bytes as read
+  std::vector<float> original;         // x,y,z per vertex as parsed
   std::vector<size_t> token_begin;     // 3 per vertex: where the x, y, z tokens start in `file`
   std::vector<uint32_t> token_length;  // 3 per vertex
   std::vector<size_t> numbers_end;     // per vertex: end of the last numeric token of its line
@@ -118,21 +129,36 @@ struct MeshFileState {
   Mesh mesh;
   std::unique_ptr<GltfState> gltf;
   std::unique_ptr<ObjState> obj;
+  bool in_memory = false;  // load_memory(): no input files to protect
 };
 
-Result<MeshFileState> load_gltf(const std::filesystem::path& path, FileFormat format, std::vector<uint8_t> bytes,
-                                const MeshFile::LoadOptions& options);
+// in_memory: the bytes did not come from a file; external buffer uris are refused.
+Result<MeshFileState> load_gltf(const std::filesystem::path& path, FileFormat format,
+                                std::vector<uint8_t> bytes, const MeshFile::LoadOptions& options,
+                                bool in_memory = false);
+
+// Where an external resource `uri` (already percent-decoded) of the file at `path` may be read:
+// the canonical path of a regular file inside the canonical folder of `path` (or anywhere, with
+// allow_outside, still a regular file). kUnsupported for what is outside, kIoError for what does
+// not exist or is not a regular file; `what` names the resource in messages ("buffer 1").
+Result<std::filesystem::path> resolve_input_uri(const std::filesystem::path& path,
+                                                const std::string& uri, const std::string& what,
+                                                bool allow_outside);
 Result<void> save_gltf(const MeshFileState& state, const std::filesystem::path& out,
                        const MeshFile::SaveOptions& options);
-Result<void> save_gltf_with_vertex_colors(const MeshFileState& state, const std::filesystem::path& out,
-                                          std::span<const float> rgb, std::span<const float> ao);
+Result<void> save_gltf_with_vertex_colors(const MeshFileState& state,
+                                          const std::filesystem::path& out,
+                                          std::span<const float> rgb, std::span<const float> ao,
+                                          const MeshFile::SaveOptions& options);
 
 Result<MeshFileState> load_obj(const std::filesystem::path& path, std::vector<uint8_t> bytes,
                                const MeshFile::LoadOptions& options);
 Result<void> save_obj(const MeshFileState& state, const std::filesystem::path& out,
                       const MeshFile::SaveOptions& options);
-Result<void> save_obj_with_vertex_colors(const MeshFileState& state, const std::filesystem::path& out,
-                                         std::span<const float> rgb);
+Result<void> save_obj_with_vertex_colors(const MeshFileState& state,
+                                         const std::filesystem::path& out,
+                                         std::span<const float> rgb,
+                                         const MeshFile::SaveOptions& options);
 
 // "<path>: " prefix for messages.
 inline std::string file_prefix(const std::filesystem::path& p) { return p.string() + ": "; }

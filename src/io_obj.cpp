@@ -62,8 +62,9 @@ size_t read_line(const char* d, size_t n, size_t p, std::vector<Token>& tokens, 
   return p;
 }
 
-// Correctly rounded float32 of a decimal token (from_chars; '+' sign, exponents, inf, nan accepted).
-// Values beyond the float range round to +-inf, values below it to +-0, like any IEEE conversion.
+// Correctly rounded float32 of a decimal token (from_chars; '+' sign, exponents, inf, nan
+// accepted). Values beyond the float range round to +-inf, values below it to +-0, like any IEEE
+// conversion.
 bool parse_float(std::string_view s, float& out) {
   if (!s.empty() && s[0] == '+') {
     s.remove_prefix(1);
@@ -87,7 +88,8 @@ bool parse_float(std::string_view s, float& out) {
     const size_t epos = s.find_first_of("eE");
     large = !(epos != std::string_view::npos && epos + 1 < s.size() && s[epos + 1] == '-');
   }
-  out = large ? (negative ? -std::numeric_limits<float>::infinity() : std::numeric_limits<float>::infinity())
+  out = large ? (negative ? -std::numeric_limits<float>::infinity()
+                          : std::numeric_limits<float>::infinity())
               : (negative ? -0.0f : 0.0f);
   return true;
 }
@@ -106,7 +108,8 @@ std::string shortest(float f) {
 }
 
 Error line_error(const fs::path& path, size_t line, const std::string& what) {
-  return Error{Status::kParseError, file_prefix(path) + "line " + std::to_string(line) + ": " + what};
+  return Error{Status::kParseError,
+               file_prefix(path) + "line " + std::to_string(line) + ": " + what};
 }
 
 uint32_t bits_of(float f) {
@@ -117,7 +120,8 @@ uint32_t bits_of(float f) {
 
 }  // namespace
 
-Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes, const MeshFile::LoadOptions& options) {
+Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
+                               const MeshFile::LoadOptions& options) {
   MeshFileState state;
   state.format = FileFormat::kObj;
   state.path = path;
@@ -125,6 +129,11 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
   const char* d = reinterpret_cast<const char*>(bytes.data());
   const size_t n = bytes.size();
   Mesh& mesh = state.mesh;
+  // An OBJ is text: a NUL byte means binary data (or a file that is not an OBJ at all).
+  if (const void* nul = std::memchr(d, 0, n); nul != nullptr)
+    return Error{Status::kParseError, file_prefix(path) + "byte " +
+                                          std::to_string(static_cast<const char*>(nul) - d) +
+                                          " is a NUL: this is binary data, not an OBJ text file"};
 
   std::vector<Token> tokens;
   std::vector<uint32_t> face;
@@ -133,7 +142,8 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
   size_t max_forward_line = 0;
   Instance current;
   auto close_instance = [&]() {
-    current.triangle_count = static_cast<uint32_t>(mesh.triangles.size() / 3) - current.first_triangle;
+    current.triangle_count =
+        static_cast<uint32_t>(mesh.triangles.size() / 3) - current.first_triangle;
     if (current.triangle_count > 0) mesh.instances.push_back(current);
   };
 
@@ -142,18 +152,28 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
     p = read_line(d, n, p, tokens, lines);
     if (tokens.empty()) continue;
     const std::string_view key(d + tokens[0].begin, tokens[0].end - tokens[0].begin);
-    auto tok = [&](size_t i) { return std::string_view(d + tokens[i].begin, tokens[i].end - tokens[i].begin); };
+    auto tok = [&](size_t i) {
+      return std::string_view(d + tokens[i].begin, tokens[i].end - tokens[i].begin);
+    };
     if (key == "v") {
       const size_t count = tokens.size() - 1;
       if (count < 3 || count > 7)
-        return line_error(path, line, "'v' needs 3 to 7 numbers (x y z [w] [r g b]), found " + std::to_string(count));
+        return line_error(
+            path, line,
+            "'v' needs 3 to 7 numbers (x y z [w] [r g b]), found " + std::to_string(count));
       if (mesh.positions.size() / 3 >= std::numeric_limits<uint32_t>::max())
         return line_error(path, line, "more than 2^32 - 1 vertices");
       for (size_t i = 1; i <= count; ++i) {
         float f;
-        if (!parse_float(tok(i), f))
-          return line_error(path, line, "'" + std::string(tok(i)) + "' is not a number (vertex coordinate " +
-                                            std::to_string(i) + ")");
+        if (!parse_float(tok(i), f)) {
+          std::string what(
+              1, '\'');  // built by appends: GCC 12 warns (-Wrestrict) on "'" + std::string
+          what.append(tok(i))
+              .append("' is not a number (vertex coordinate ")
+              .append(std::to_string(i))
+              .append(")");
+          return line_error(path, line, what);
+        }
         if (i <= 3) {
           mesh.positions.push_back(f);
           obj->token_begin.push_back(tokens[i].begin);
@@ -161,11 +181,13 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
         }
       }
       obj->numbers_end.push_back(tokens[count].end);
-    } else if (!options.triangles) {
-      continue;  // faces and groups only make triangles and instances
     } else if (key == "f") {
+      // Faces are validated with every load option (so that every command accepts and refuses
+      // the same files); only a full load stores their triangles.
       if (tokens.size() < 4)
-        return line_error(path, line, "a face needs at least 3 vertices, found " + std::to_string(tokens.size() - 1));
+        return line_error(
+            path, line,
+            "a face needs at least 3 vertices, found " + std::to_string(tokens.size() - 1));
       const int64_t defined = static_cast<int64_t>(mesh.positions.size() / 3);
       face.clear();
       for (size_t i = 1; i < tokens.size(); ++i) {
@@ -188,18 +210,24 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
         if (!bad) bad = !parse_int(parts[0], v) || v == 0;
         if (!bad && nparts == 2) bad = !parse_int(parts[1], other) || other == 0;
         if (!bad && nparts == 3)
-          bad = (!parts[1].empty() && (!parse_int(parts[1], other) || other == 0)) || !parse_int(parts[2], other) ||
-                other == 0;
-        if (bad) return line_error(path, line, "bad face vertex '" + std::string(ref) + "' (expected v, v/vt, v//vn or v/vt/vn)");
+          bad = (!parts[1].empty() && (!parse_int(parts[1], other) || other == 0)) ||
+                !parse_int(parts[2], other) || other == 0;
+        if (bad)
+          return line_error(
+              path, line,
+              "bad face vertex '" + std::string(ref) + "' (expected v, v/vt, v//vn or v/vt/vn)");
         int64_t index;
         if (v < 0) {
           index = defined + v;
           if (index < 0)
-            return line_error(path, line, "face index " + std::to_string(v) + " refers before the first vertex (" +
-                                              std::to_string(defined) + " defined so far)");
+            return line_error(path, line,
+                              "face index " + std::to_string(v) +
+                                  " refers before the first vertex (" + std::to_string(defined) +
+                                  " defined so far)");
         } else {
           index = v - 1;
-          if (index >= std::numeric_limits<uint32_t>::max()) return line_error(path, line, "face index too large");
+          if (index >= std::numeric_limits<uint32_t>::max())
+            return line_error(path, line, "face index too large");
           if (index >= defined && v > max_forward) {
             if (max_forward < 0) max_forward_line = line;
             max_forward = v;
@@ -207,12 +235,12 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
         }
         face.push_back(static_cast<uint32_t>(index));
       }
-      for (size_t i = 1; i + 1 < face.size(); ++i) {
+      for (size_t i = 1; options.triangles && i + 1 < face.size(); ++i) {
         mesh.triangles.push_back(face[0]);
         mesh.triangles.push_back(face[i]);
         mesh.triangles.push_back(face[i + 1]);
       }
-    } else if (key == "o" || key == "g") {
+    } else if (options.triangles && (key == "o" || key == "g")) {
       close_instance();
       current = Instance{};
       current.first_triangle = static_cast<uint32_t>(mesh.triangles.size() / 3);
@@ -224,9 +252,17 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
   }
   close_instance();
   const int64_t total = static_cast<int64_t>(mesh.positions.size() / 3);
+  if (total == 0)
+    return Error{Status::kParseError,
+                 file_prefix(path) +
+                     (n == 0 ? std::string("the file is empty")
+                             : "no vertex ('v x y z' line) in " + std::to_string(lines) + " line" +
+                                   (lines == 1 ? "" : "s")) +
+                     ": not an OBJ mesh"};
   if (max_forward > total)
-    return line_error(path, max_forward_line, "face index " + std::to_string(max_forward) + " is out of range (the file has " +
-                                                  std::to_string(total) + " vertices)");
+    return line_error(path, max_forward_line,
+                      "face index " + std::to_string(max_forward) +
+                          " is out of range (the file has " + std::to_string(total) + " vertices)");
   if (mesh.triangles.size() / 3 > std::numeric_limits<uint32_t>::max())
     return Error{Status::kUnsupported, file_prefix(path) + "more than 2^32 - 1 triangles"};
   obj->original = mesh.positions;
@@ -237,17 +273,28 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
 
 namespace {
 
-Result<void> check_not_input(const MeshFileState& state, const fs::path& out, const MeshFile::SaveOptions& options) {
-  if (!options.allow_overwrite_input && same_file(out, state.path))
-    return Error{Status::kInvalidArgument, file_prefix(out) +
-                                               "refusing to overwrite the input file (write elsewhere, or set "
-                                               "SaveOptions::allow_overwrite_input)"};
+Result<void> check_not_input(const MeshFileState& state, const fs::path& out,
+                             const MeshFile::SaveOptions& options) {
+  if (!options.allow_overwrite_input && !state.path.empty() && same_file(out, state.path))
+    return Error{Status::kInvalidArgument,
+                 file_prefix(out) +
+                     "refusing to overwrite the input file (write elsewhere, or set "
+                     "SaveOptions::allow_overwrite_input)"};
   return {};
+}
+
+// What the writer must never touch: the input (unless it may be replaced) and options.protect.
+std::vector<fs::path> protected_files(const MeshFileState& state,
+                                      const MeshFile::SaveOptions& options) {
+  std::vector<fs::path> p = options.protect;
+  if (!options.allow_overwrite_input && !state.path.empty()) p.push_back(state.path);
+  return p;
 }
 
 }  // namespace
 
-Result<void> save_obj(const MeshFileState& state, const fs::path& out, const MeshFile::SaveOptions& options) {
+Result<void> save_obj(const MeshFileState& state, const fs::path& out,
+                      const MeshFile::SaveOptions& options) {
   if (auto r = check_not_input(state, out, options); !r) return r;
   const ObjState& obj = *state.obj;
   const std::vector<float>& now = state.mesh.positions;
@@ -257,8 +304,9 @@ Result<void> save_obj(const MeshFileState& state, const fs::path& out, const Mes
   for (size_t i = 0; i < now.size(); ++i) {
     if (bits_of(now[i]) == bits_of(obj.original[i])) continue;
     if (!std::isfinite(now[i]))
-      return Error{Status::kInvalidMesh, file_prefix(out) + "vertex " + std::to_string(i / 3) + " coordinate " +
-                                             std::to_string(i % 3) + " is not finite; refusing to write it"};
+      return Error{Status::kInvalidMesh, file_prefix(out) + "vertex " + std::to_string(i / 3) +
+                                             " coordinate " + std::to_string(i % 3) +
+                                             " is not finite; refusing to write it"};
     const std::string text = shortest(now[i]);
     bytes.insert(bytes.end(), obj.file.begin() + static_cast<std::ptrdiff_t>(at),
                  obj.file.begin() + static_cast<std::ptrdiff_t>(obj.token_begin[i]));
@@ -266,11 +314,15 @@ Result<void> save_obj(const MeshFileState& state, const fs::path& out, const Mes
     at = obj.token_begin[i] + obj.token_length[i];
   }
   bytes.insert(bytes.end(), obj.file.begin() + static_cast<std::ptrdiff_t>(at), obj.file.end());
-  return write_file_atomically(out, bytes);
+  return write_files_atomically({OutputFile{out, {bytes}}}, protected_files(state, options));
 }
 
-Result<void> save_obj_with_vertex_colors(const MeshFileState& state, const fs::path& out, std::span<const float> rgb) {
-  if (auto r = check_not_input(state, out, {}); !r) return r;
+Result<void> save_obj_with_vertex_colors(const MeshFileState& state, const fs::path& out,
+                                         std::span<const float> rgb,
+                                         const MeshFile::SaveOptions& options_in) {
+  MeshFile::SaveOptions options = options_in;
+  options.allow_overwrite_input = false;
+  if (auto r = check_not_input(state, out, options); !r) return r;
   const ObjState& obj = *state.obj;
   const std::vector<float>& now = state.mesh.positions;
   std::vector<uint8_t> bytes;
@@ -284,10 +336,12 @@ Result<void> save_obj_with_vertex_colors(const MeshFileState& state, const fs::p
       const size_t i = 3 * v + c;
       if (c > 0) append(" ");
       if (bits_of(now[i]) == bits_of(obj.original[i])) {
-        append(std::string_view(reinterpret_cast<const char*>(obj.file.data()) + obj.token_begin[i], obj.token_length[i]));
+        append(std::string_view(reinterpret_cast<const char*>(obj.file.data()) + obj.token_begin[i],
+                                obj.token_length[i]));
       } else {
         if (!std::isfinite(now[i]))
-          return Error{Status::kInvalidMesh, file_prefix(out) + "vertex " + std::to_string(v) + " is not finite"};
+          return Error{Status::kInvalidMesh,
+                       file_prefix(out) + "vertex " + std::to_string(v) + " is not finite"};
         append(shortest(now[i]));
       }
     }
@@ -300,7 +354,7 @@ Result<void> save_obj_with_vertex_colors(const MeshFileState& state, const fs::p
     at = obj.numbers_end[v];
   }
   bytes.insert(bytes.end(), obj.file.begin() + static_cast<std::ptrdiff_t>(at), obj.file.end());
-  return write_file_atomically(out, bytes);
+  return write_files_atomically({OutputFile{out, {bytes}}}, protected_files(state, options));
 }
 
 }  // namespace meshbits::detail

@@ -8,7 +8,8 @@ namespace meshbits::json_text {
 namespace {
 
 Error malformed(size_t pos, const char* what) {
-  return Error{Status::kParseError, "JSON: " + std::string(what) + " at byte " + std::to_string(pos)};
+  return Error{Status::kParseError,
+               "JSON: " + std::string(what) + " at byte " + std::to_string(pos)};
 }
 
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
@@ -39,7 +40,8 @@ Result<size_t> string_end(std::string_view text, size_t p) {
         p += 6;
         continue;
       }
-      if (e != '"' && e != '\\' && e != '/' && e != 'b' && e != 'f' && e != 'n' && e != 'r' && e != 't')
+      if (e != '"' && e != '\\' && e != '/' && e != 'b' && e != 'f' && e != 'n' && e != 'r' &&
+          e != 't')
         return malformed(p, "bad escape in string");
       p += 2;
       continue;
@@ -78,7 +80,8 @@ Result<size_t> scalar_end(std::string_view text, size_t p) {
   const char c = text[p];
   if (c == '"') return string_end(text, p);
   if (c == '-' || is_digit(c)) return number_end(text, p);
-  for (std::string_view lit : {std::string_view("true"), std::string_view("false"), std::string_view("null")}) {
+  for (std::string_view lit :
+       {std::string_view("true"), std::string_view("false"), std::string_view("null")}) {
     if (text.substr(p, lit.size()) == lit) return p + lit.size();
   }
   return malformed(p, "unexpected character");
@@ -208,8 +211,30 @@ Result<Span> document(std::string_view text) {
   if (text.substr(0, 3) == "\xEF\xBB\xBF") start = 3;
   auto v = value_at(text, start);
   if (!v) return v;
-  if (skip_ws(text, v->end) != text.size()) return malformed(v->end, "trailing characters after the document");
+  if (skip_ws(text, v->end) != text.size())
+    return malformed(v->end, "trailing characters after the document");
   return v;
+}
+
+size_t nesting_depth(std::string_view text) {
+  size_t depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
 }
 
 Kind kind_of(std::string_view text, Span value) {
@@ -285,8 +310,8 @@ Result<Span> locate(std::string_view text, Span root, const std::vector<PathStep
 }
 
 Result<std::string> string_value(std::string_view text, Span value) {
-  if (value.begin >= text.size() || value.end > text.size() || value.size() < 2 || text[value.begin] != '"' ||
-      text[value.end - 1] != '"')
+  if (value.begin >= text.size() || value.end > text.size() || value.size() < 2 ||
+      text[value.begin] != '"' || text[value.end - 1] != '"')
     return malformed(value.begin, "expected a string");
   const std::string_view raw = text.substr(value.begin + 1, value.size() - 2);
   std::string out;
@@ -300,17 +325,34 @@ Result<std::string> string_value(std::string_view text, Span value) {
     if (i + 1 >= raw.size()) return malformed(value.begin + 1 + i, "bad escape");
     const char e = raw[++i];
     switch (e) {
-      case '"': out += '"'; break;
-      case '\\': out += '\\'; break;
-      case '/': out += '/'; break;
-      case 'b': out += '\b'; break;
-      case 'f': out += '\f'; break;
-      case 'n': out += '\n'; break;
-      case 'r': out += '\r'; break;
-      case 't': out += '\t'; break;
+      case '"':
+        out += '"';
+        break;
+      case '\\':
+        out += '\\';
+        break;
+      case '/':
+        out += '/';
+        break;
+      case 'b':
+        out += '\b';
+        break;
+      case 'f':
+        out += '\f';
+        break;
+      case 'n':
+        out += '\n';
+        break;
+      case 'r':
+        out += '\r';
+        break;
+      case 't':
+        out += '\t';
+        break;
       case 'u': {
         const std::string_view h = raw.substr(i + 1, 4);
-        if (h.size() != 4 || std::any_of(h.begin(), h.end(), [](char x) { return hex_value(x) < 0; }))
+        if (h.size() != 4 ||
+            std::any_of(h.begin(), h.end(), [](char x) { return hex_value(x) < 0; }))
           return malformed(value.begin + 1 + i, "bad \\u escape");
         uint32_t cp = hex4(h);
         i += 4;
@@ -320,7 +362,8 @@ Result<std::string> string_value(std::string_view text, Span value) {
               std::any_of(lo.begin() + 2, lo.end(), [](char x) { return hex_value(x) < 0; }))
             return malformed(value.begin + 1 + i, "unpaired surrogate");
           const uint32_t low = hex4(lo.substr(2));
-          if (low < 0xDC00 || low > 0xDFFF) return malformed(value.begin + 1 + i, "unpaired surrogate");
+          if (low < 0xDC00 || low > 0xDFFF)
+            return malformed(value.begin + 1 + i, "unpaired surrogate");
           cp = 0x10000 + ((cp - 0xD800) << 10) + (low - 0xDC00);
           i += 6;
         } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
@@ -329,7 +372,8 @@ Result<std::string> string_value(std::string_view text, Span value) {
         append_utf8(out, cp);
         break;
       }
-      default: return malformed(value.begin + 1 + i, "bad escape");
+      default:
+        return malformed(value.begin + 1 + i, "bad escape");
     }
   }
   return out;
@@ -355,7 +399,8 @@ void append_quoted(std::string& out, std::string_view s) {
 }
 
 Result<std::string> apply_edits(std::string_view text, std::vector<Edit> edits) {
-  std::sort(edits.begin(), edits.end(), [](const Edit& a, const Edit& b) { return a.span.begin < b.span.begin; });
+  std::sort(edits.begin(), edits.end(),
+            [](const Edit& a, const Edit& b) { return a.span.begin < b.span.begin; });
   size_t grow = 0;
   for (size_t i = 0; i < edits.size(); ++i) {
     const Span s = edits[i].span;

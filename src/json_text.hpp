@@ -39,6 +39,11 @@ Result<Span> value_at(std::string_view text, size_t pos);
 // anything else after the value is kParseError).
 Result<Span> document(std::string_view text);
 
+// The deepest nesting of arrays and objects in `text` (brackets inside strings do not count; the
+// text need not be valid). For refusing documents that a recursive parser (tinygltf's
+// nlohmann::json) would overflow the stack on. Cost: O(size), no allocation.
+size_t nesting_depth(std::string_view text);
+
 Kind kind_of(std::string_view text, Span value);
 
 // Member `key` (compared after unescaping) of the object `object`. kNotFound if absent,

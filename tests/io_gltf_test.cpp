@@ -122,8 +122,10 @@ Doc read_doc(const fs::path& p) {
 
 std::vector<uint8_t> buffer_of(const Doc& d, size_t i) {
   const json& b = d.j["buffers"][i];
-  if (!b.contains("uri")) return {d.file.begin() + static_cast<std::ptrdiff_t>(d.bin_begin),
-                                  d.file.begin() + static_cast<std::ptrdiff_t>(d.bin_begin + b["byteLength"].get<size_t>())};
+  if (!b.contains("uri"))
+    return {
+        d.file.begin() + static_cast<std::ptrdiff_t>(d.bin_begin),
+        d.file.begin() + static_cast<std::ptrdiff_t>(d.bin_begin + b["byteLength"].get<size_t>())};
   const std::string uri = b["uri"];
   if (uri.rfind("data:", 0) == 0) return base64_decode(uri.substr(uri.find(',') + 1));
   return read_bytes(d.dir / uri_decode(uri));
@@ -135,7 +137,8 @@ std::set<size_t> position_accessors(const json& j) {
   if (!j.contains("meshes")) return out;
   for (const auto& m : j["meshes"])
     for (const auto& p : m["primitives"])
-      if (p["attributes"].contains("POSITION")) out.insert(p["attributes"]["POSITION"].get<size_t>());
+      if (p["attributes"].contains("POSITION"))
+        out.insert(p["attributes"]["POSITION"].get<size_t>());
   return out;
 }
 
@@ -146,7 +149,8 @@ struct ElementSpan {
 ElementSpan elements_of(const json& j, size_t accessor, size_t elem_size) {
   const json& a = j["accessors"][accessor];
   const json& v = j["bufferViews"][a["bufferView"].get<size_t>()];
-  return {v["buffer"].get<size_t>(), v.value("byteOffset", size_t{0}) + a.value("byteOffset", size_t{0}),
+  return {v["buffer"].get<size_t>(),
+          v.value("byteOffset", size_t{0}) + a.value("byteOffset", size_t{0}),
           v.value("byteStride", elem_size), a["count"].get<size_t>()};
 }
 
@@ -154,7 +158,8 @@ std::vector<float> floats_of(const Doc& d, size_t accessor, size_t comps) {
   const ElementSpan s = elements_of(d.j, accessor, 4 * comps);
   const auto buf = buffer_of(d, s.buffer);
   std::vector<float> out(s.count * comps);
-  for (size_t i = 0; i < s.count; ++i) std::memcpy(&out[i * comps], buf.data() + s.offset + i * s.stride, 4 * comps);
+  for (size_t i = 0; i < s.count; ++i)
+    std::memcpy(&out[i * comps], buf.data() + s.offset + i * s.stride, 4 * comps);
   return out;
 }
 
@@ -174,10 +179,10 @@ std::string validator_unavailable() {
   return {};
 }
 
-#define REQUIRE_VALIDATOR()                                                           \
-  if (const std::string why = validator_unavailable(); !why.empty()) {                \
-    if (std::getenv("CI")) FAIL() << "glTF validator required in CI: " << why;        \
-    GTEST_SKIP() << "glTF validator unavailable: " << why;                            \
+#define REQUIRE_VALIDATOR()                                                    \
+  if (const std::string why = validator_unavailable(); !why.empty()) {         \
+    if (std::getenv("CI")) FAIL() << "glTF validator required in CI: " << why; \
+    GTEST_SKIP() << "glTF validator unavailable: " << why;                     \
   }
 
 // Run the validator on several files at once (a few node processes in parallel).
@@ -187,7 +192,8 @@ std::vector<Validation> validate_many(const std::vector<fs::path>& files) {
   for (size_t start = 0; start < files.size(); start += kParallel) {
     std::vector<FILE*> pipes;
     for (size_t i = start; i < std::min(files.size(), start + kParallel); ++i) {
-      const std::string cmd = "node '" + std::string(MESHBITS_GLTF_VALIDATOR) + "' '" + files[i].string() + "' 2>&1";
+      const std::string cmd =
+          "node '" + std::string(MESHBITS_GLTF_VALIDATOR) + "' '" + files[i].string() + "' 2>&1";
       pipes.push_back(::popen(cmd.c_str(), "r"));
     }
     for (size_t k = 0; k < pipes.size(); ++k) {
@@ -243,7 +249,8 @@ struct Fixture {
     j["bufferViews"] = json::array();
     j["accessors"] = json::array();
   }
-  size_t view(const void* data, size_t n, size_t stride = 0, int target = 0, size_t pad_before = 0) {
+  size_t view(const void* data, size_t n, size_t stride = 0, int target = 0,
+              size_t pad_before = 0) {
     bin.resize(bin.size() + pad_before);
     while (bin.size() % 4) bin.push_back(0);
     json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}};
@@ -255,7 +262,8 @@ struct Fixture {
     return j["bufferViews"].size() - 1;
   }
   size_t accessor(size_t view_index, size_t offset, int component, size_t count, const char* type) {
-    json a = {{"bufferView", view_index}, {"componentType", component}, {"count", count}, {"type", type}};
+    json a = {
+        {"bufferView", view_index}, {"componentType", component}, {"count", count}, {"type", type}};
     if (offset) a["byteOffset"] = offset;
     j["accessors"].push_back(a);
     return j["accessors"].size() - 1;
@@ -279,7 +287,8 @@ struct Fixture {
   }
 };
 
-const float kCube[24] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1, -1, -1, 1, 1, -1, 1, 1, 1, 1, -1, 1, 1};
+const float kCube[24] = {-1, -1, -1, 1, -1, -1, 1, 1, -1, -1, 1, -1,
+                         -1, -1, 1,  1, -1, 1,  1, 1, 1,  -1, 1, 1};
 const uint16_t kCubeIdx[36] = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
                                3, 7, 6, 3, 6, 2, 1, 2, 6, 1, 6, 5, 0, 4, 7, 0, 7, 3};
 
@@ -290,7 +299,9 @@ Fixture cube() {
   const size_t pa = f.accessor(pv, 0, 5126, 8, "VEC3");
   f.bounds(pa);
   const size_t ia = f.accessor(iv, 0, 5123, 36, "SCALAR");
-  f.j["meshes"] = json::array({{{"name", "cube"}, {"primitives", json::array({{{"attributes", {{"POSITION", pa}}}, {"indices", ia}}})}}});
+  f.j["meshes"] = json::array(
+      {{{"name", "cube"},
+        {"primitives", json::array({{{"attributes", {{"POSITION", pa}}}, {"indices", ia}}})}}});
   f.j["nodes"] = json::array({{{"mesh", 0}, {"name", "cube"}}});
   f.j["scenes"] = json::array({{{"nodes", {0}}}});
   f.j["scene"] = 0;
@@ -306,7 +317,9 @@ fs::path write_fixture(Fixture f, const fs::path& dir, const std::string& stem, 
     std::string text = f.j.dump();
     while (text.size() % 4) text += ' ';
     std::vector<uint8_t> out;
-    auto put = [&](uint32_t v) { for (int k = 0; k < 4; ++k) out.push_back(static_cast<uint8_t>(v >> (8 * k))); };
+    auto put = [&](uint32_t v) {
+      for (int k = 0; k < 4; ++k) out.push_back(static_cast<uint8_t>(v >> (8 * k)));
+    };
     put(0x46546C67);
     put(2);
     put(static_cast<uint32_t>(28 + text.size() + f.bin.size()));
@@ -335,7 +348,8 @@ fs::path write_fixture(Fixture f, const fs::path& dir, const std::string& stem, 
       b64 += i + 1 < f.bin.size() ? kA[(v >> 6) & 63] : '=';
       b64 += i + 2 < f.bin.size() ? kA[v & 63] : '=';
     }
-    f.j["buffers"] = json::array({{{"byteLength", f.bin.size()}, {"uri", "data:application/octet-stream;base64," + b64}}});
+    f.j["buffers"] = json::array(
+        {{{"byteLength", f.bin.size()}, {"uri", "data:application/octet-stream;base64," + b64}}});
   }
   const fs::path p = dir / (stem + ".gltf");
   write_text(p, f.j.dump(2) + "\n");
@@ -349,7 +363,8 @@ enum class Refusal { kNone, kDraco, kQuantized, kSparse };
 Refusal expected_refusal(const json& j) {
   for (const auto& m : j.value("meshes", json::array()))
     for (const auto& p : m["primitives"])
-      if (p.contains("extensions") && p["extensions"].contains("KHR_draco_mesh_compression")) return Refusal::kDraco;
+      if (p.contains("extensions") && p["extensions"].contains("KHR_draco_mesh_compression"))
+        return Refusal::kDraco;
   for (size_t a : position_accessors(j)) {
     const json& acc = j["accessors"][a];
     if (acc["componentType"].get<int>() != 5126) return Refusal::kQuantized;
@@ -373,7 +388,8 @@ void expect_only_positions_differ(const fs::path& in_path, const fs::path& out_p
     for (size_t a : pos) {
       const ElementSpan s = elements_of(in.j, a, 12);
       if (s.buffer != b) continue;
-      for (size_t i = 0; i < s.count; ++i) std::fill_n(mask.begin() + static_cast<std::ptrdiff_t>(s.offset + i * s.stride), 12, 1);
+      for (size_t i = 0; i < s.count; ++i)
+        std::fill_n(mask.begin() + static_cast<std::ptrdiff_t>(s.offset + i * s.stride), 12, 1);
     }
     for (size_t k = 0; k < ib.size(); ++k)
       if (!mask[k]) {
@@ -385,15 +401,17 @@ void expect_only_positions_differ(const fs::path& in_path, const fs::path& out_p
     EXPECT_EQ(u32(out.file.data() + 8), out.file.size());
     EXPECT_EQ(u32(out.file.data() + 12) % 4, 0u);
     EXPECT_EQ(in.bin_size, out.bin_size);
-    EXPECT_TRUE(std::equal(in.file.begin() + static_cast<std::ptrdiff_t>(in.after_bin), in.file.end(),
-                           out.file.begin() + static_cast<std::ptrdiff_t>(out.after_bin), out.file.end()));
+    EXPECT_TRUE(
+        std::equal(in.file.begin() + static_cast<std::ptrdiff_t>(in.after_bin), in.file.end(),
+                   out.file.begin() + static_cast<std::ptrdiff_t>(out.after_bin), out.file.end()));
   }
   // Images referenced by uri resolve to the same files.
   if (in.j.contains("images"))
     for (size_t i = 0; i < in.j["images"].size(); ++i) {
       const json& im = in.j["images"][i];
       if (!im.contains("uri") || im["uri"].get<std::string>().rfind("data:", 0) == 0) continue;
-      const fs::path a = in.dir / uri_decode(im["uri"]), b = out.dir / uri_decode(out.j["images"][i]["uri"]);
+      const fs::path a = in.dir / uri_decode(im["uri"]),
+                     b = out.dir / uri_decode(out.j["images"][i]["uri"]);
       if (fs::exists(a)) {
         EXPECT_TRUE(fs::equivalent(a, b)) << a << " vs " << b;
       }
@@ -406,8 +424,10 @@ void expect_only_positions_differ(const fs::path& in_path, const fs::path& out_p
       if (!in.j["accessors"][a].contains(key)) continue;
       for (size_t c = 0; c < 3; ++c) {
         float e = v[c];
-        for (size_t i = c; i < v.size(); i += 3) e = which == 0 ? std::min(e, v[i]) : std::max(e, v[i]);
-        EXPECT_EQ(out.j["accessors"][a][key][c].get<double>(), static_cast<double>(e)) << "accessor " << a << " " << key;
+        for (size_t i = c; i < v.size(); i += 3)
+          e = which == 0 ? std::min(e, v[i]) : std::max(e, v[i]);
+        EXPECT_EQ(out.j["accessors"][a][key][c].get<double>(), static_cast<double>(e))
+            << "accessor " << a << " " << key;
       }
     }
   }
@@ -442,7 +462,8 @@ std::vector<Sample> samples() {
 
 TEST(GltfShared, FloatSamplesRoundTripBitExactChangingOnlyPositionBytes) {
   const auto all = samples();
-  if (all.empty()) GTEST_SKIP() << "no shared glTF samples under " << meshbits::testing::shared_dir();
+  if (all.empty())
+    GTEST_SKIP() << "no shared glTF samples under " << meshbits::testing::shared_dir();
   TempDir dir;
   size_t tested = 0;
   for (const Sample& s : all) {
@@ -460,7 +481,8 @@ TEST(GltfShared, FloatSamplesRoundTripBitExactChangingOnlyPositionBytes) {
     auto g = MeshFile::load(out);
     ASSERT_TRUE(g) << g.error().message;
     ASSERT_EQ(g->mesh().positions.size(), want.size());
-    for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(bits(g->mesh().positions[i]), bits(want[i])) << i;
+    for (size_t i = 0; i < want.size(); ++i)
+      ASSERT_EQ(bits(g->mesh().positions[i]), bits(want[i])) << i;
     EXPECT_EQ(g->mesh().triangles, triangles);
     EXPECT_EQ(g->mesh().instances.size(), instances);
     expect_only_positions_differ(s.path, out);
@@ -498,7 +520,8 @@ TEST(GltfShared, SavingBesideACopyKeepsUrisAndWritesChangedBufferAsSidecar) {
       }
     }
     if (d.j.contains("images")) {
-      for (size_t i = 0; i < d.j["images"].size(); ++i) EXPECT_EQ(d.j["images"][i], src.j["images"][i]);
+      for (size_t i = 0; i < d.j["images"].size(); ++i)
+        EXPECT_EQ(d.j["images"][i], src.j["images"][i]);
     }
     expect_only_positions_differ(in, out);
     ++tested;
@@ -531,7 +554,7 @@ TEST(GltfShared, CompressedQuantizedAndSparseSamplesAreRefusedNamingTheReason) {
     ASSERT_FALSE(f);
     EXPECT_EQ(f.status(), Status::kUnsupported);
     const std::string& msg = f.error().message;
-    const char* name = s.refusal == Refusal::kDraco ? "KHR_draco_mesh_compression"
+    const char* name = s.refusal == Refusal::kDraco       ? "KHR_draco_mesh_compression"
                        : s.refusal == Refusal::kQuantized ? "KHR_mesh_quantization"
                                                           : "sparse";
     EXPECT_NE(msg.find(name), std::string::npos) << msg;
@@ -564,7 +587,8 @@ TEST(GltfShared, ValidatorReportsNoNewIssueAfterSave) {
   for (size_t i = 0; i < files.size(); i += 2) {
     SCOPED_TRACE(files[i].string());
     EXPECT_LE(v[i + 1].errors, v[i].errors);
-    for (const std::string& c : v[i + 1].codes) EXPECT_TRUE(v[i].codes.count(c)) << "new validator issue " << c;
+    for (const std::string& c : v[i + 1].codes)
+      EXPECT_TRUE(v[i].codes.count(c)) << "new validator issue " << c;
   }
 }
 
@@ -574,7 +598,8 @@ TEST(GltfShared, SharedPositionAccessorIsCountedOnceAndModesTriangulate) {
   ASSERT_TRUE(f) << f.error().message;
   const Doc d = read_doc(p);
   ASSERT_EQ(position_accessors(d.j).size(), 1u);
-  EXPECT_EQ(f->mesh().vertex_count(), d.j["accessors"][*position_accessors(d.j).begin()]["count"].get<size_t>());
+  EXPECT_EQ(f->mesh().vertex_count(),
+            d.j["accessors"][*position_accessors(d.j).begin()]["count"].get<size_t>());
   for (uint32_t v : f->mesh().triangles) EXPECT_LT(v, f->mesh().vertex_count());
   EXPECT_GT(f->mesh().triangle_count(), 0u);
 }
@@ -622,7 +647,8 @@ TEST(Gltf, SharedAndAliasingAccessorsAreOneVertexSet) {
   const uint16_t tri[3] = {0, 1, 2};
   const size_t tv = f.view(tri, sizeof tri, 0, 34963);
   const size_t ta = f.accessor(tv, 0, 5123, 3, "SCALAR");
-  f.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", 0}}}, {"indices", 1}});  // shared
+  f.j["meshes"][0]["primitives"].push_back(
+      {{"attributes", {{"POSITION", 0}}}, {"indices", 1}});  // shared
   f.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", a2}}}, {"indices", 1}});
   f.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", a3}}}, {"indices", ta}});
   TempDir dir;
@@ -638,7 +664,8 @@ TEST(Gltf, SharedAndAliasingAccessorsAreOneVertexSet) {
   m->positions()[3 * 5] = 3.0f;  // vertex 5 is element 5 of a0/a2 and element 1 of a3
   ASSERT_TRUE(m->save(dir / "out.glb"));
   const Doc d = read_doc(dir / "out.glb");
-  for (size_t a : {size_t{0}, a2, a3}) EXPECT_EQ(d.j["accessors"][a]["max"][0].get<double>(), 3.0) << a;
+  for (size_t a : {size_t{0}, a2, a3})
+    EXPECT_EQ(d.j["accessors"][a]["max"][0].get<double>(), 3.0) << a;
   expect_only_positions_differ(in, dir / "out.glb");
 }
 
@@ -667,7 +694,8 @@ TEST(Gltf, InterleavedOffsetsAndStrideAreHonoured) {
   f.bounds(pa);
   const size_t iv = f.view(kCubeIdx, sizeof kCubeIdx, 0, 34963);
   const size_t ia = f.accessor(iv, 0, 5123, 36, "SCALAR");
-  f.j["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", pa}}}, {"indices", ia}}})}}});
+  f.j["meshes"] = json::array(
+      {{{"primitives", json::array({{{"attributes", {{"POSITION", pa}}}, {"indices", ia}}})}}});
   f.j["nodes"] = json::array({{{"mesh", 0}}});
   TempDir dir;
   const fs::path in = write_fixture(f, dir.path(), "inter", Layout::kExternal);
@@ -693,15 +721,17 @@ TEST(Gltf, StripsFansIndexTypesPointsAndLinesTriangulateLikeTheSpec) {
   const uint16_t i16[6] = {5, 4, 3, 2, 1, 0};
   const uint32_t i32[5] = {0, 2, 3, 4, 5};
   const size_t v8 = f.view(i8, 6), v16 = f.view(i16, 12), v32 = f.view(i32, 20);
-  const size_t a8 = f.accessor(v8, 0, 5121, 6, "SCALAR"), a16 = f.accessor(v16, 0, 5123, 6, "SCALAR"),
+  const size_t a8 = f.accessor(v8, 0, 5121, 6, "SCALAR"),
+               a16 = f.accessor(v16, 0, 5123, 6, "SCALAR"),
                a32 = f.accessor(v32, 0, 5125, 5, "SCALAR");
   auto prim = [&](int mode, json indices) {
     json p = {{"attributes", {{"POSITION", pa}}}, {"mode", mode}};
     if (!indices.is_null()) p["indices"] = indices;
     return p;
   };
-  f.j["meshes"] = json::array({{{"primitives", json::array({prim(5, a8), prim(6, a32), prim(4, a16), prim(5, nullptr),
-                                                             prim(0, a8), prim(1, a8), prim(2, a8), prim(3, a8)})}}});
+  f.j["meshes"] = json::array(
+      {{{"primitives", json::array({prim(5, a8), prim(6, a32), prim(4, a16), prim(5, nullptr),
+                                    prim(0, a8), prim(1, a8), prim(2, a8), prim(3, a8)})}}});
   f.j["nodes"] = json::array({{{"mesh", 0}}});
   f.j["scenes"] = json::array({{{"nodes", {0}}}});
   TempDir dir;
@@ -710,11 +740,13 @@ TEST(Gltf, StripsFansIndexTypesPointsAndLinesTriangulateLikeTheSpec) {
   // Spec: strip triangle i = (v[i], v[i+1+i%2], v[i+2-i%2]); fan i = (v[i+1], v[i+2], v[0]).
   std::vector<uint32_t> want;
   auto strip = [&](const std::vector<uint32_t>& v) {
-    for (size_t i = 0; i + 2 < v.size(); ++i) want.insert(want.end(), {v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]});
+    for (size_t i = 0; i + 2 < v.size(); ++i)
+      want.insert(want.end(), {v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]});
   };
   strip({0, 1, 2, 3, 4, 5});
   const std::vector<uint32_t> fan{0, 2, 3, 4, 5};
-  for (size_t i = 0; i + 2 < fan.size(); ++i) want.insert(want.end(), {fan[i + 1], fan[i + 2], fan[0]});
+  for (size_t i = 0; i + 2 < fan.size(); ++i)
+    want.insert(want.end(), {fan[i + 1], fan[i + 2], fan[0]});
   want.insert(want.end(), {5, 4, 3, 2, 1, 0});
   strip({0, 1, 2, 3, 4, 5});
   EXPECT_EQ(m->mesh().triangles, want);
@@ -753,8 +785,14 @@ TEST(Gltf, InstancesComposeTheNodeHierarchyOfTheDefaultScene) {
   Fixture f = cube();
   const double s = std::sqrt(0.5);
   f.j["nodes"] = json::array({
-      {{"name", "parent"}, {"translation", {1, 2, 3}}, {"rotation", {0, 0, s, s}}, {"scale", {2, 2, 2}}, {"children", {1}}},
-      {{"name", "child"}, {"matrix", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 10, 0, 0, 1}}, {"mesh", 0}},
+      {{"name", "parent"},
+       {"translation", {1, 2, 3}},
+       {"rotation", {0, 0, s, s}},
+       {"scale", {2, 2, 2}},
+       {"children", {1}}},
+      {{"name", "child"},
+       {"matrix", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 10, 0, 0, 1}},
+       {"mesh", 0}},
       {{"name", "other scene"}, {"mesh", 0}},
   });
   f.j["scenes"] = json::array({{{"nodes", {2}}}, {{"nodes", {0}}}});
@@ -765,7 +803,8 @@ TEST(Gltf, InstancesComposeTheNodeHierarchyOfTheDefaultScene) {
   ASSERT_EQ(m->mesh().instances.size(), 1u);
   const auto& t = m->mesh().instances[0].transform;
   EXPECT_EQ(m->mesh().instances[0].name, "child");
-  // parent = T(1,2,3) Rz(90) S(2); child = T(10,0,0): world maps x -> 2*Rz*x + (1,2,3) + 2*Rz*(10,0,0)
+  // parent = T(1,2,3) Rz(90) S(2); child = T(10,0,0): world maps x -> 2*Rz*x + (1,2,3) +
+  // 2*Rz*(10,0,0)
   const float want[16] = {0, 2, 0, 0, -2, 0, 0, 0, 0, 0, 2, 0, 1, 22, 3, 1};
   for (size_t i = 0; i < 16; ++i) EXPECT_NEAR(t[i], want[i], 1e-6) << i;
   // Without a default scene, every scene is instanced.
@@ -785,7 +824,8 @@ TEST(Gltf, GpuInstancingGivesOneInstancePerInstance) {
   const float tr[9] = {0, 0, 0, 5, 0, 0, 0, 7, 0};
   const size_t v = f.view(tr, sizeof tr);
   const size_t a = f.accessor(v, 0, 5126, 3, "VEC3");
-  f.j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", a}}}}}};
+  f.j["nodes"][0]["extensions"] = {
+      {"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", a}}}}}};
   f.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   TempDir dir;
   auto m = MeshFile::load(write_fixture(f, dir.path(), "gpu", Layout::kGlb));
@@ -815,13 +855,19 @@ TEST(Gltf, MorphTargetDeltasAreNotInTheReservoirAndStayUnchanged) {
 
 TEST(Gltf, MeshoptCompressedPositionsAreRefusedNamingTheExtension) {
   Fixture f = cube();
-  f.j["bufferViews"][0]["extensions"] = {{"EXT_meshopt_compression", {{"buffer", 0}, {"byteLength", 96}, {"byteStride", 12}, {"count", 8}, {"mode", "ATTRIBUTES"}}}};
+  f.j["bufferViews"][0]["extensions"] = {{"EXT_meshopt_compression",
+                                          {{"buffer", 0},
+                                           {"byteLength", 96},
+                                           {"byteStride", 12},
+                                           {"count", 8},
+                                           {"mode", "ATTRIBUTES"}}}};
   f.j["extensionsUsed"] = {"EXT_meshopt_compression"};
   TempDir dir;
   auto m = MeshFile::load(write_fixture(f, dir.path(), "meshopt", Layout::kGlb));
   ASSERT_FALSE(m);
   EXPECT_EQ(m.status(), Status::kUnsupported);
-  EXPECT_NE(m.error().message.find("EXT_meshopt_compression"), std::string::npos) << m.error().message;
+  EXPECT_NE(m.error().message.find("EXT_meshopt_compression"), std::string::npos)
+      << m.error().message;
 }
 
 TEST(Gltf, ImagesAreNeverDecodedAndTheirUrisKeepWorking) {
@@ -836,15 +882,18 @@ TEST(Gltf, ImagesAreNeverDecodedAndTheirUrisKeepWorking) {
   perturb(m->positions());
   ASSERT_TRUE(m->save(out / "o.gltf"));
   const Doc d = read_doc(out / "o.gltf");
-  EXPECT_TRUE(fs::equivalent(out.path() / uri_decode(d.j["images"][1]["uri"]), dir / "tex" / "garbage file.png"));
+  EXPECT_TRUE(fs::equivalent(out.path() / uri_decode(d.j["images"][1]["uri"]),
+                             dir / "tex" / "garbage file.png"));
   expect_only_positions_differ(in, out / "o.gltf");
 }
 
 TEST(Gltf, OnlyChangedExternalBuffersAreWrittenAndNothingReferencedIsOverwritten) {
   // Two buffers: positions in "a b+c.bin", indices in "idx.bin".
   Fixture f = cube();
-  std::vector<uint8_t> pos(f.bin.begin(), f.bin.begin() + 96), idx(f.bin.begin() + 96, f.bin.begin() + 96 + 72);
-  f.j["buffers"] = json::array({{{"byteLength", 96}, {"uri", "a%20b%2Bc.bin"}}, {{"byteLength", 72}, {"uri", "idx.bin"}}});
+  std::vector<uint8_t> pos(f.bin.begin(), f.bin.begin() + 96),
+      idx(f.bin.begin() + 96, f.bin.begin() + 96 + 72);
+  f.j["buffers"] = json::array(
+      {{{"byteLength", 96}, {"uri", "a%20b%2Bc.bin"}}, {{"byteLength", 72}, {"uri", "idx.bin"}}});
   f.j["bufferViews"][1]["buffer"] = 1;
   f.j["bufferViews"][1]["byteOffset"] = 0;
   TempDir dir, out;
@@ -859,10 +908,16 @@ TEST(Gltf, OnlyChangedExternalBuffersAreWrittenAndNothingReferencedIsOverwritten
   EXPECT_EQ(d.j["buffers"][0]["uri"], "my%20out.bin");
   EXPECT_TRUE(fs::equivalent(out.path() / uri_decode(d.j["buffers"][1]["uri"]), dir / "idx.bin"));
   EXPECT_EQ(read_bytes(dir / "a b+c.bin"), pos);  // original never touched
-  auto g = MeshFile::load(out / "my out.gltf");
+  // The output refers to the unchanged idx.bin in the input's folder, outside its own: reading it
+  // back takes allow_outside_uris (the default reads only inside the file's folder).
+  EXPECT_EQ(MeshFile::load(out / "my out.gltf").status(), Status::kUnsupported);
+  MeshFile::LoadOptions outside;
+  outside.allow_outside_uris = true;
+  auto g = MeshFile::load(out / "my out.gltf", outside);
   ASSERT_TRUE(g) << g.error().message;
   EXPECT_EQ(g->mesh().positions[0], -1.5f);
-  // Saving as idx.gltf beside the input would make the sidecar idx.bin overwrite the input's buffer.
+  // Saving as idx.gltf beside the input would make the sidecar idx.bin overwrite the input's
+  // buffer.
   auto clash = m->save(dir / "idx.gltf");
   EXPECT_EQ(clash.status(), Status::kInvalidArgument) << clash.error().message;
   EXPECT_FALSE(fs::exists(dir / "idx.gltf"));
@@ -924,7 +979,8 @@ TEST(Gltf, TruncatedAndGarbledFilesNeverCrashAndFailAsParseErrors) {
   TempDir dir;
   std::vector<fs::path> inputs{write_fixture(cube(), dir.path(), "c", Layout::kGlb),
                                write_fixture(cube(), dir.path(), "c", Layout::kDataUri)};
-  if (auto p = meshbits::testing::shared_path("gltf/Box/glTF-Binary/Box.glb"); !p.empty()) inputs.push_back(p);
+  if (auto p = meshbits::testing::shared_path("gltf/Box/glTF-Binary/Box.glb"); !p.empty())
+    inputs.push_back(p);
   std::mt19937 rng(11);
   for (const fs::path& in : inputs) {
     SCOPED_TRACE(in.string());
@@ -948,7 +1004,8 @@ TEST(Gltf, TruncatedAndGarbledFilesNeverCrashAndFailAsParseErrors) {
         for (uint32_t i : m->mesh().triangles) ASSERT_LT(i, m->mesh().vertex_count());
         (void)m->save(dir / ("s" + in.extension().string()));
       } else {
-        ASSERT_TRUE(m.status() == Status::kParseError || m.status() == Status::kUnsupported) << m.error().message;
+        ASSERT_TRUE(m.status() == Status::kParseError || m.status() == Status::kUnsupported)
+            << m.error().message;
       }
     }
   }
@@ -976,7 +1033,8 @@ TEST(JsonText, LocatesValuesWithEscapesNestingWhitespaceAndDuplicates) {
   ASSERT_TRUE(dup);
   EXPECT_EQ(span_text(*dup), "true");
   EXPECT_EQ(jt::locate(text, *root, {std::string_view("nope")}).status(), Status::kNotFound);
-  EXPECT_EQ(jt::locate(text, *root, {std::string_view("a\"b"), size_t{3}}).status(), Status::kNotFound);
+  EXPECT_EQ(jt::locate(text, *root, {std::string_view("a\"b"), size_t{3}}).status(),
+            Status::kNotFound);
   auto edited = jt::apply_edits(text, {{*mn, "[0]"}, {*dup, "false"}});
   ASSERT_TRUE(edited);
   const json j = json::parse(edited->substr(3));
@@ -989,15 +1047,19 @@ TEST(JsonText, SpansAgreeWithNlohmannOnRandomDocuments) {
   std::function<json(int)> gen = [&](int depth) -> json {
     const unsigned r = static_cast<unsigned>(rng() % (depth > 3 ? 4 : 6));
     switch (r) {
-      case 0: return static_cast<double>(static_cast<int>(rng() % 2001) - 1000) / 8.0;
+      case 0:
+        return static_cast<double>(static_cast<int>(rng() % 2001) - 1000) / 8.0;
       case 1: {
         std::string s;
-        static const char* kPieces[] = {"a", "\"", "\\", "/", "\n", "\x01", "\xC3\xA9", "\xF0\x9F\x98\x80"};
+        static const char* kPieces[] = {"a",  "\"",   "\\",       "/",
+                                        "\n", "\x01", "\xC3\xA9", "\xF0\x9F\x98\x80"};
         for (unsigned k = 0; k < rng() % 6; ++k) s += kPieces[rng() % 8];
         return s;
       }
-      case 2: return rng() % 2 == 0;
-      case 3: return nullptr;
+      case 2:
+        return rng() % 2 == 0;
+      case 3:
+        return nullptr;
       case 4: {
         json a = json::array();
         for (unsigned k = 0; k < rng() % 4; ++k) a.push_back(gen(depth + 1));
@@ -1046,7 +1108,9 @@ TEST(JsonText, SpansAgreeWithNlohmannOnRandomDocuments) {
 }
 
 TEST(JsonText, MutatedAndTruncatedTextNeverCrashes) {
-  const std::string base = json::parse(R"({"accessors":[{"min":[1,2,3],"max":[4,5,6],"s":"\u00e9\"x"}],"b":[[[]]]})").dump(1);
+  const std::string base =
+      json::parse(R"({"accessors":[{"min":[1,2,3],"max":[4,5,6],"s":"\u00e9\"x"}],"b":[[[]]]})")
+          .dump(1);
   std::mt19937 rng(9);
   for (int trial = 0; trial < 5000; ++trial) {
     std::string t = base.substr(0, rng() % (base.size() + 1));
@@ -1055,13 +1119,15 @@ TEST(JsonText, MutatedAndTruncatedTextNeverCrashes) {
         if (!t.empty()) t[rng() % t.size()] = "{}[]\",:\\u0 -1e"[rng() % 15];
     auto root = jt::document(t);
     // (nlohmann stops at a NUL byte and accepts what precedes it; we do not.)
-    const bool nl_ok = t.find('\0') == std::string::npos && !json::parse(t, nullptr, false).is_discarded();
+    const bool nl_ok =
+        t.find('\0') == std::string::npos && !json::parse(t, nullptr, false).is_discarded();
     if (!root) {
       EXPECT_EQ(root.status(), Status::kParseError);
       EXPECT_FALSE(nl_ok) << t;  // every valid JSON text is accepted
       continue;
     }
-    auto v = jt::locate(t, *root, {std::string_view("accessors"), size_t{0}, std::string_view("min"), size_t{2}});
+    auto v = jt::locate(
+        t, *root, {std::string_view("accessors"), size_t{0}, std::string_view("min"), size_t{2}});
     if (v) {
       EXPECT_LE(v->end, t.size());
     }
@@ -1155,6 +1221,7 @@ TEST(GltfDerived, FragmentsGlbHasOneNodePerFragmentTwoMaterialsAndValidates) {
     EXPECT_EQ(v.codes.count("ACCESSOR_MIN_MISMATCH") + v.codes.count("ACCESSOR_MAX_MISMATCH"), 0u);
   }
   frags[0].triangles[0] = 99;
-  EXPECT_EQ(meshbits::write_fragments_glb(dir / "bad.glb", frags).status(), Status::kInvalidArgument);
+  EXPECT_EQ(meshbits::write_fragments_glb(dir / "bad.glb", frags).status(),
+            Status::kInvalidArgument);
   EXPECT_FALSE(fs::exists(dir / "bad.glb"));
 }

@@ -48,10 +48,10 @@ Result<void> save_with_vertex_colors(const MeshFile& file, const std::filesystem
 
 // One piece of a fractured mesh, in the fragment's local frame.
 struct FragmentMesh {
-  std::string name;                // node and mesh name
-  std::vector<float> positions;    // x,y,z per vertex (finite)
+  std::string name;                 // node and mesh name
+  std::vector<float> positions;     // x,y,z per vertex (finite)
   std::vector<uint32_t> triangles;  // 3 vertex numbers per triangle, counter-clockwise = front
-  std::vector<uint8_t> interior;   // 1 per triangle: 1 = face created by a cut, 0 = original surface
+  std::vector<uint8_t> interior;  // 1 per triangle: 1 = face created by a cut, 0 = original surface
   std::array<float, 3> offset{0, 0, 0};  // translation of the fragment's node
 };
 
@@ -62,7 +62,6 @@ struct FragmentMesh {
 // are exact. The file passes the Khronos glTF-Validator. Atomic like MeshFile::save().
 // kInvalidArgument: sizes that do not match, a vertex index out of range, non-finite positions,
 // more than 2^32 - 1 bytes of data. Cost: O(total size), one buffer the size of the output.
-Result<void> write_fragments_glb(const std::filesystem::path& out, const std::vector<FragmentMesh>& fragments);
 
 class MeshFile {
  public:
@@ -83,15 +82,32 @@ class MeshFile {
   // Cost: O(file size); the file bytes are kept in memory for save().
   //
   // LoadOptions::triangles = false: only the reservoir (Mesh::positions) is built; Mesh::triangles
-  // and Mesh::instances stay empty and index data is neither read nor validated (glTF: indices,
-  // modes, nodes; OBJ: `f`, `o`, `g` lines). For commands that only read or write the payload
-  // (embed, extract, verify): the same positions, the same save() output, less time and memory
-  // (no triangle list, 12 bytes per triangle).
+  // and Mesh::instances stay empty. Index data, modes, nodes and OBJ faces are still validated,
+  // so a file is accepted or refused the same way with either option. For commands that only
+  // read or write the payload (embed, extract, verify): the same positions, the same save()
+  // output, less memory (no triangle list, 12 bytes per triangle).
+  //
+  // External files (glTF buffer uris) are read only when they resolve, after percent-decoding and
+  // symlink resolution, to a regular file inside the folder of `path` (or below it); anything
+  // else (`../`, absolute paths, a symlink out of the folder, FIFOs, devices) is refused with
+  // kUnsupported, unless LoadOptions::allow_outside_uris (regular files only, still).
   struct LoadOptions {
     bool triangles = true;
+    bool allow_outside_uris = false;
   };
   static Result<MeshFile> load(const std::filesystem::path& path, const LoadOptions& options);
-  static Result<MeshFile> load(const std::filesystem::path& path) { return load(path, LoadOptions{}); }
+  static Result<MeshFile> load(const std::filesystem::path& path) {
+    return load(path, LoadOptions{});
+  }
+
+  // Load from bytes in memory: the same parser and checks as load(), and no file is ever read
+  // (a glTF buffer that refers to an external file is refused with kUnsupported; data: uris and
+  // the GLB BIN chunk work). `name` is used in messages and for path(); its extension is not
+  // looked at. The result can be saved like a loaded file (save() then has no input to protect).
+  // Cost: as load(), without the read.
+  static Result<MeshFile> load_memory(std::vector<uint8_t> bytes, FileFormat format,
+                                      const LoadOptions& options,
+                                      const std::filesystem::path& name = "<memory>");
 
   MeshFile(MeshFile&&) noexcept;
   MeshFile& operator=(MeshFile&&) noexcept;
@@ -102,6 +118,14 @@ class MeshFile {
   const Mesh& mesh() const;
   // Positions the caller may change before save(); same layout as mesh().positions.
   std::span<float> positions();
+  // The files this mesh was read from: path() and every external file it refers to (glTF
+  // buffers and images). Empty for load_memory(). Writers refuse every one of them as a target.
+  std::vector<std::filesystem::path> input_files() const;
+  // Whether save() can write this mesh's positions without changing any other data: kUnsupported
+  // when POSITION bytes are shared with other data of the file (indices, other attributes, morph
+  // targets, images or unreferenced buffer views laid over the same bytes), with a message that
+  // names both. Checked once at load; save() refuses such files too. Cost: O(1).
+  Result<void> check_writable() const;
 
   // Write the file with the current positions to `out` atomically (temporary file + rename; on
   // failure no file is left behind). The output format must match the input's. Refuses to write
@@ -118,26 +142,77 @@ class MeshFile {
   // Errors: kInvalidArgument (format mismatch, would overwrite the input), kInvalidMesh (a changed
   // position, or a changed accessor's min/max, that is not finite), kIoError.
   // Cost: O(file size + vertices); one copy of each changed buffer in memory.
+  //
+  // Files written beside `out` that the caller did not name (a .gltf's `<out stem>.bin`,
+  // `<out stem>_colors.bin`) never replace an existing file, unless the existing `out` refers to
+  // it (a re-run writing the same output) or `replace_other_files` is set. Every input file and
+  // every file in `protect` is refused as a target, whatever the options. Writes follow
+  // write_file_atomically() (streams such as /dev/stdout work for GLB and OBJ).
   struct SaveOptions {
     bool allow_overwrite_input = false;
+    bool replace_other_files = false;
+    std::vector<std::filesystem::path> protect;
   };
   Result<void> save(const std::filesystem::path& out, const SaveOptions& options) const;
   Result<void> save(const std::filesystem::path& out) const { return save(out, SaveOptions{}); }
 
  private:
   friend Result<void> save_with_vertex_colors(const MeshFile&, const std::filesystem::path&,
-                                              std::span<const float>, std::span<const float>);
+                                              std::span<const float>, std::span<const float>,
+                                              const MeshFile::SaveOptions&);
   struct Impl;
   explicit MeshFile(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
 
-// Write `bytes` to `path` atomically: a temporary file in the same directory (created with mode
-// 0666 & ~umask, or the mode of the file it replaces), fsync, then rename. On any failure the
-// temporary file is removed and `path` is untouched. kIoError with the OS reason.
-Result<void> write_file_atomically(const std::filesystem::path& path, std::span<const uint8_t> bytes);
+// How a write treats what is already at its path (write_file_atomically(), MeshFile::save(), ...).
+struct WriteOptions {
+  // An existing regular file at the path may be replaced. false: refused (kInvalidArgument,
+  // "already exists"), nothing written.
+  bool replace_existing = true;
+  // Files that must never be written, whatever the path (compared by device and inode, so links
+  // and other spellings of the same file are caught): e.g. every input of the operation.
+  std::vector<std::filesystem::path> protect;
+};
 
-// Read a whole file. kIoError with the OS reason on failure.
+// save_with_vertex_colors() with the refusals of MeshFile::SaveOptions (except that the input is
+// never replaced: allow_overwrite_input is ignored).
+Result<void> save_with_vertex_colors(const MeshFile& file, const std::filesystem::path& out,
+                                     std::span<const float> rgb, std::span<const float> ao,
+                                     const MeshFile::SaveOptions& options);
+
+// Write `bytes` to `path` so that no reader ever sees a partial file and no failure, crash or
+// kill leaves one behind:
+// - a regular file (new or replaced) is written to an unnamed temporary file in the same folder
+//   (O_TMPFILE; where the file system has none, a temporary named `.<name>.tmp-<pid>-<random>`),
+//   fsync'ed, then renamed into place. A path that is a symbolic link replaces the file it points
+//   to and keeps the link. The replaced file's mode is kept, else 0666 & ~umask. A named
+//   temporary left by a killed process (its pid no longer runs) is removed by the next write to
+//   the same path; remove_pending_temporaries() removes this process's on a signal.
+// - a character device or FIFO (`/dev/null`, a terminal, a pipe, `/dev/stdout`) is opened and
+//   written, never replaced; so is a regular file reached through `/dev/fd/N`, `/proc/*/fd/N`
+//   (appended: it is an open stream, e.g. `/dev/stdout` redirected to a file).
+// Refused with kInvalidArgument and nothing written: a path that is a protected file, an existing
+// file when !replace_existing, a directory, a block device or socket, a dangling symbolic link.
+// kIoError with the OS reason otherwise. Cost: one write of the bytes and one fsync.
+Result<void> write_file_atomically(const std::filesystem::path& path,
+                                   std::span<const uint8_t> bytes,
+                                   const WriteOptions& options = {});
+
+// Fragments GLB (see FragmentMesh above), written as write_file_atomically() writes.
+Result<void> write_fragments_glb(const std::filesystem::path& out,
+                                 const std::vector<FragmentMesh>& fragments,
+                                 const WriteOptions& options = {});
+
+// Unlinks the named temporary files of the writes in progress in this process. Async-signal-safe:
+// for a SIGTERM/SIGINT handler that then ends the process (the meshbits CLI installs one).
+void remove_pending_temporaries() noexcept;
+
+// Read a whole regular file. kIoError with the OS reason on failure, and for anything that is not
+// a regular file (directories, FIFOs, devices, sockets: never opened for reading, never waited on).
 Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path);
+
+// The size of a regular file without reading it (same refusals as read_file()).
+Result<uint64_t> regular_file_size(const std::filesystem::path& path);
 
 }  // namespace meshbits

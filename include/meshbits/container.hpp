@@ -45,11 +45,16 @@ enum class RecordType : uint8_t {
 
 constexpr const char* record_type_name(uint8_t type) {
   switch (type) {
-    case 1: return "blob";
-    case 2: return "text";
-    case 3: return "ao";
-    case 4: return "fracture";
-    default: return "unknown";
+    case 1:
+      return "blob";
+    case 2:
+      return "text";
+    case 3:
+      return "ao";
+    case 4:
+      return "fracture";
+    default:
+      return "unknown";
   }
 }
 
@@ -80,7 +85,8 @@ struct Container {
     records.push_back(std::move(r));
   }
   bool remove(std::string_view name) {
-    const auto it = std::find_if(records.begin(), records.end(), [&](const Record& r) { return r.name == name; });
+    const auto it = std::find_if(records.begin(), records.end(),
+                                 [&](const Record& r) { return r.name == name; });
     if (it == records.end()) return false;
     records.erase(it);
     return true;
@@ -124,6 +130,72 @@ inline bool is_valid_utf8(std::string_view s, bool allow_controls = true) {
   return true;
 }
 
+// Decodes one UTF-8 sequence at s[i]: its length (0 if the bytes there are not well-formed UTF-8).
+inline size_t utf8_sequence(std::string_view s, size_t i, uint32_t& cp) {
+  const auto c = static_cast<unsigned char>(s[i]);
+  size_t len = c < 0x80             ? 1
+               : (c & 0xE0) == 0xC0 ? 2
+               : (c & 0xF0) == 0xE0 ? 3
+               : (c & 0xF8) == 0xF0 ? 4
+                                    : 0;
+  if (len == 0 || i + len > s.size()) return 0;
+  cp = len == 1 ? c : len == 2 ? c & 0x1Fu : len == 3 ? c & 0x0Fu : c & 0x07u;
+  for (size_t j = 1; j < len; ++j) {
+    const auto cc = static_cast<unsigned char>(s[i + j]);
+    if ((cc & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (cc & 0x3Fu);
+  }
+  static constexpr uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < kMin[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return len;
+}
+
+// A record name a writer accepts: well-formed UTF-8 with no control character at all (C0,
+// including tab and newline, DEL and C1), so that it can be shown on a terminal and in JSON as it
+// is.
+inline bool is_valid_record_name(std::string_view s) {
+  for (size_t i = 0; i < s.size();) {
+    uint32_t cp = 0;
+    const size_t len = utf8_sequence(s, i, cp);
+    if (len == 0 || cp < 0x20 || (cp >= 0x7F && cp <= 0x9F)) return false;
+    i += len;
+  }
+  return true;
+}
+
+// `s` made safe for a terminal or a JSON string, for names read from a file (which may be
+// damaged or hostile): printable UTF-8 stays as it is, a backslash becomes `\\`, and every control
+// character (C0, DEL, C1) and every byte that is not part of well-formed UTF-8 becomes `\xNN`.
+// The result is well-formed UTF-8 without control characters; it equals `s` for every name
+// is_valid_record_name() accepts that has no backslash. Cost: O(size).
+inline std::string escape_name(std::string_view s) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(s.size());
+  auto hex = [&](unsigned char b) {
+    out += "\\x";
+    out += kHex[b >> 4];
+    out += kHex[b & 15];
+  };
+  for (size_t i = 0; i < s.size();) {
+    uint32_t cp = 0;
+    const size_t len = utf8_sequence(s, i, cp);
+    if (len == 0) {
+      hex(static_cast<unsigned char>(s[i++]));
+      continue;
+    }
+    if (cp < 0x20 || (cp >= 0x7F && cp <= 0x9F)) {
+      for (size_t j = 0; j < len; ++j) hex(static_cast<unsigned char>(s[i + j]));
+    } else if (cp == '\\') {
+      out += "\\\\";
+    } else {
+      out.append(s.substr(i, len));
+    }
+    i += len;
+  }
+  return out;
+}
+
 // Checks what serialize() needs: valid settings, 1..127 records, types 1..15, names of at most
 // 127 bytes of UTF-8 without control characters and unique, bodies < 2^31 bytes, text bodies UTF-8.
 inline Result<void> validate(const Container& c) {
@@ -137,17 +209,24 @@ inline Result<void> validate(const Container& c) {
     const Record& r = c.records[i];
     if (r.type == 0 || r.type > 15) return {Status::kInvalidArgument, "record type must be 1..15"};
     if (r.name.size() > kMaxNameBytes) {
-      return {Status::kInvalidArgument, "record name '" + r.name.substr(0, 20) + "...' is longer than 127 bytes"};
+      return {Status::kInvalidArgument, "record name '" + escape_name(r.name.substr(0, 20)) +
+                                            "...' is longer than 127 bytes"};
     }
-    if (!is_valid_utf8(r.name, false)) return {Status::kInvalidArgument, "record name is not printable UTF-8"};
-    if (r.body.size() > kMaxBodyBytes) return {Status::kInvalidArgument, "record body is 2 GiB or more"};
+    if (!is_valid_record_name(r.name))
+      return {Status::kInvalidArgument,
+              "record name '" + escape_name(r.name) +
+                  "' is not printable UTF-8 (no control characters, tabs or newlines)"};
+    if (r.body.size() > kMaxBodyBytes)
+      return {Status::kInvalidArgument, "record body is 2 GiB or more"};
     if (r.type == static_cast<uint8_t>(RecordType::kText) &&
-        !is_valid_utf8(std::string_view(reinterpret_cast<const char*>(r.body.data()), r.body.size()))) {
-      return {Status::kInvalidArgument, "text record '" + r.name + "' is not valid UTF-8"};
+        !is_valid_utf8(
+            std::string_view(reinterpret_cast<const char*>(r.body.data()), r.body.size()))) {
+      return {Status::kInvalidArgument,
+              "text record '" + escape_name(r.name) + "' is not valid UTF-8"};
     }
     for (size_t j = 0; j < i; ++j) {
       if (c.records[j].name == r.name) {
-        return {Status::kInvalidArgument, "two records are named '" + r.name + "'"};
+        return {Status::kInvalidArgument, "two records are named '" + escape_name(r.name) + "'"};
       }
     }
   }
@@ -165,8 +244,8 @@ inline uint32_t record_crc(uint8_t type, std::string_view name, std::span<const 
   uint32_t crc = crc32(head);
   crc = crc32({reinterpret_cast<const uint8_t*>(name.data()), name.size()}, crc);
   const auto n = static_cast<uint32_t>(body.size());
-  const uint8_t len[4] = {static_cast<uint8_t>(n), static_cast<uint8_t>(n >> 8), static_cast<uint8_t>(n >> 16),
-                          static_cast<uint8_t>(n >> 24)};
+  const uint8_t len[4] = {static_cast<uint8_t>(n), static_cast<uint8_t>(n >> 8),
+                          static_cast<uint8_t>(n >> 16), static_cast<uint8_t>(n >> 24)};
   crc = crc32(len, crc);
   return crc32(body, crc);
 }
@@ -176,8 +255,8 @@ inline uint32_t record_crc(uint8_t type, std::string_view name, std::span<const 
 inline uint64_t serialized_bits(const Container& c) {
   uint64_t bits = 16 + 4 + 8 + prefixed_bits(c.records.size(), 3) + 16;
   for (const Record& r : c.records) {
-    bits += 4 + prefixed_bits(r.name.size(), 3) + 8 * uint64_t{r.name.size()} + prefixed_bits(r.body.size(), 5) +
-            8 * uint64_t{r.body.size()} + 32;
+    bits += 4 + prefixed_bits(r.name.size(), 3) + 8 * uint64_t{r.name.size()} +
+            prefixed_bits(r.body.size(), 5) + 8 * uint64_t{r.body.size()} + 32;
   }
   return bits;
 }
@@ -213,7 +292,8 @@ struct ContainerHeader {
 // Reads and checks a header. kNoPayload when the magic, the settings byte or the header CRC do
 // not match (random mesh bits look like this); kUnsupportedVersion for a valid header of a newer
 // version. `expected`, if given, must equal the stored settings (the decoder's candidate).
-inline Result<ContainerHeader> read_header(BitReader& in, std::optional<ReservoirSettings> expected = {}) {
+inline Result<ContainerHeader> read_header(BitReader& in,
+                                           std::optional<ReservoirSettings> expected = {}) {
   using R = Result<ContainerHeader>;
   const auto magic = static_cast<uint16_t>(in.read(16));
   if (in.overrun() || magic != kMagic) return R(Status::kNoPayload, "no meshbits magic");
@@ -222,13 +302,16 @@ inline Result<ContainerHeader> read_header(BitReader& in, std::optional<Reservoi
   const auto count = static_cast<unsigned>(in.read_prefixed(3));
   const auto crc = static_cast<uint16_t>(in.read(16));
   if (in.overrun()) return R(Status::kNoPayload, "header cut short");
-  if (crc != detail::header_crc(version, settings_byte, count)) return R(Status::kNoPayload, "header checksum mismatch");
+  if (crc != detail::header_crc(version, settings_byte, count))
+    return R(Status::kNoPayload, "header checksum mismatch");
   const auto settings = ReservoirSettings::from_byte(settings_byte);
-  if (!settings || (expected && !(*settings == *expected))) return R(Status::kNoPayload, "header of other settings");
+  if (!settings || (expected && !(*settings == *expected)))
+    return R(Status::kNoPayload, "header of other settings");
   if (version != kFormatVersion) {
     return R(Status::kUnsupportedVersion, "payload format version " + std::to_string(version) +
                                               " is newer than this meshbits understands (version " +
-                                              std::to_string(kFormatVersion) + "): update meshbits");
+                                              std::to_string(kFormatVersion) +
+                                              "): update meshbits");
   }
   if (count == 0) return R(Status::kMalformedRecord, "header declares zero records");
   return ContainerHeader{version, *settings, count};
@@ -241,30 +324,35 @@ inline Result<Container> read_records(BitReader& in, const ContainerHeader& h) {
   Container c;
   c.settings = h.settings;
   for (unsigned i = 0; i < h.record_count; ++i) {
-    const std::string which = "record " + std::to_string(i + 1) + " of " + std::to_string(h.record_count);
+    const std::string which =
+        "record " + std::to_string(i + 1) + " of " + std::to_string(h.record_count);
     Record r;
     r.type = static_cast<uint8_t>(in.read(4));
     const auto name_len = static_cast<size_t>(in.read_prefixed(3));
     if (in.overrun() || name_len * 8 > in.remaining()) {
-      return R(Status::kTruncated, which + " runs past the end of the reservoir (payload truncated or mesh changed)");
+      return R(Status::kTruncated,
+               which + " runs past the end of the reservoir (payload truncated or mesh changed)");
     }
     r.name.resize(name_len);
     in.read_bytes({reinterpret_cast<uint8_t*>(r.name.data()), name_len});
     const uint64_t body_len = in.read_prefixed(5);
     if (in.overrun() || body_len * 8 > in.remaining()) {
-      return R(Status::kTruncated, which + " claims " + std::to_string(body_len) + " bytes but only " +
-                                       std::to_string(in.remaining() / 8) +
+      return R(Status::kTruncated, which + " claims " + std::to_string(body_len) +
+                                       " bytes but only " + std::to_string(in.remaining() / 8) +
                                        " remain in the reservoir (payload truncated or corrupted)");
     }
     r.body.resize(static_cast<size_t>(body_len));
     in.read_bytes(r.body);
     const auto crc = static_cast<uint32_t>(in.read(32));
-    if (in.overrun()) return R(Status::kTruncated, which + " has no room for its checksum (payload truncated)");
+    if (in.overrun())
+      return R(Status::kTruncated, which + " has no room for its checksum (payload truncated)");
     if (crc != detail::record_crc(r.type, r.name, r.body)) {
-      return R(Status::kChecksumMismatch, which + " ('" + r.name + "') fails its CRC-32: the payload is corrupted");
+      return R(Status::kChecksumMismatch, which + " ('" + escape_name(r.name) +
+                                              "') fails its CRC-32: the payload is corrupted");
     }
     if (r.type == 0) return R(Status::kMalformedRecord, which + " has the reserved type 0");
-    if (c.find(r.name)) return R(Status::kMalformedRecord, which + " repeats the name '" + r.name + "'");
+    if (c.find(r.name))
+      return R(Status::kMalformedRecord, which + " repeats the name '" + escape_name(r.name) + "'");
     c.records.push_back(std::move(r));
   }
   return c;

@@ -539,14 +539,13 @@ Result<void> check_options(const AoOptions& o) {
   if (o.rays < 1 || o.rays > kAoMaxRays)
     return {Status::kInvalidArgument,
             "rays must be in 1.." + std::to_string(kAoMaxRays) + ", got " + std::to_string(o.rays)};
-  if (!std::isfinite(o.bias) || o.bias < 0)
+  if (!std::isfinite(o.bias) || o.bias < 0 || o.bias > kAoMaxBias)
     return {Status::kInvalidArgument,
-            "bias must be a finite value >= 0 (a fraction of the "
-            "bounding-box diagonal, default 1e-4)"};
-  if (!std::isfinite(o.max_distance) || o.max_distance < 0)
+            "bias must be a value in 0..1 (a fraction of the bounding-box diagonal, default 1e-4)"};
+  if (!std::isfinite(o.max_distance) || o.max_distance < 0 || o.max_distance > kAoMaxDistance)
     return {Status::kInvalidArgument,
-            "max_distance must be a finite value >= 0 (a fraction of "
-            "the bounding-box diagonal; 0 = infinite)"};
+            "max_distance must be a value in 0..1e6 (a fraction of the bounding-box diagonal; 0 = "
+            "infinite)"};
   return {};
 }
 

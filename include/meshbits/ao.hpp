@@ -52,13 +52,19 @@ inline constexpr uint32_t kAoRaysDefault = 256;
 inline constexpr uint32_t kAoRaysExact = 1024;
 inline constexpr uint32_t kAoMaxRays = 1u << 20;
 
+// Largest accepted AoOptions::bias and max_distance (x bbox diagonal): an origin one diagonal off
+// the surface is outside the scene already, and beyond these values the ray arithmetic in float32
+// overflows.
+inline constexpr float kAoMaxBias = 1.0f;
+inline constexpr float kAoMaxDistance = 1e6f;
+
 struct AoOptions {
   uint32_t rays = kAoRaysDefault;  // rays per vertex group and placement, 1..kAoMaxRays
   uint64_t seed = 0;               // same seed, same mesh -> same output bits
-  float bias = 1e-4f;              // ray origin offset along the normal, x bbox diagonal; >= 0
-  float max_distance = 0;          // occluders farther than this x bbox diagonal are ignored;
-                                   // 0 = infinite
-  unsigned threads = 0;            // worker threads, 0 = all available; never changes the result
+  float bias = 1e-4f;      // ray origin offset along the normal, x bbox diagonal; 0..kAoMaxBias
+  float max_distance = 0;  // occluders farther than this x bbox diagonal are ignored;
+                           // 0 = infinite
+  unsigned threads = 0;    // worker threads, 0 = all available; never changes the result
   // Optional progress report: called on the thread that called bake_ao, at most about 10 times a
   // second, with the fraction of rays traced so far (0..1), and once with 1.0 at the end. Return
   // false to cancel: bake_ao then stops within a few milliseconds and returns kCancelled. It must
@@ -74,12 +80,12 @@ struct AoOptions {
 // over vertex groups (sequential below ~32k rays); plus an Embree BVH build (medium quality) of
 // the placed scene, O(triangles) memory (~100 bytes per triangle). Thread-safe: concurrent calls
 // are independent.
-// Errors: kInvalidArgument (rays outside 1..kAoMaxRays, negative or non-finite bias or
-// max_distance), kInvalidMesh (positions not a multiple of 3 floats, a non-finite coordinate, an
-// index out of range, an instance range outside the triangles, a non-finite transform, or Embree
-// rejecting the geometry), kUnsupported (a singular instance transform, Embree could not start
-// on this CPU, or out of memory), kCancelled (the progress callback returned false). A mesh without triangles is valid:
-// every vertex is unoccluded (AO = 1).
+// Errors: kInvalidArgument (rays outside 1..kAoMaxRays, bias outside 0..kAoMaxBias,
+// max_distance outside 0..kAoMaxDistance, NaN), kInvalidMesh (positions not a multiple of 3 floats,
+// a non-finite coordinate, an index out of range, an instance range outside the triangles, a
+// non-finite transform, or Embree rejecting the geometry), kUnsupported (a singular instance
+// transform, Embree could not start on this CPU, or out of memory), kCancelled (the progress
+// callback returned false). A mesh without triangles is valid: every vertex is unoccluded (AO = 1).
 Result<std::vector<float>> bake_ao(const Mesh& mesh, const AoOptions& options = {});
 
 // Fixed-point AO as stored in the AO record: round((2^bits - 1) * ao), bits in 1..16. Values

@@ -308,9 +308,9 @@ TEST(FractureCli, KeepsOtherRecordsAndInfoDescribesTheFractureRecord) {
   const auto records = json_of(info)["payload"]["records"];
   ASSERT_EQ(records.size(), 2u);  // the second encode replaced the record named "fracture"
   EXPECT_EQ(records[1]["type"], "fracture");
-  EXPECT_EQ(records[1]["fracture"], "0 planes, 1 cylinder, 0 volumes, 0 noise graphs, 152 bits");
+  EXPECT_EQ(records[1]["fracture"], "0 planes, 1 cylinder, 0 volumes, 0 noise graphs, 168 bits");  // 16 of them: the frame check (format v2)
   CliRun text = meshbits({"info", c});
-  EXPECT_NE(text.out.find("fracture 'fracture', 19 bytes: 0 planes, 1 cylinder"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("fracture 'fracture', 21 bytes: 0 planes, 1 cylinder"), std::string::npos) << text.out;
   // The cylinder cut: plug and pierced shell.
   CliRun fr = meshbits({"fracture", c, "-o", (dir / "f.glb").string(), "--json"});
   ASSERT_EQ(fr.code, 0) << fr.err;

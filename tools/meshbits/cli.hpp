@@ -46,9 +46,13 @@ void add_embed(CLI::App& app, Commands& out);
 void add_extract(CLI::App& app, Commands& out);
 void add_verify(CLI::App& app, Commands& out);
 void add_encode_fracture(CLI::App& app, Commands& out);  // cmd_fracture.cpp
-void add_fracture(CLI::App& app, Commands& out);          // cmd_fracture.cpp
-void add_encode_ao(CLI::App& app, Commands& out);  // cmd_ao.cpp
-void add_decode(CLI::App& app, Commands& out);     // cmd_decode.cpp
+void add_fracture(CLI::App& app, Commands& out);         // cmd_fracture.cpp
+void add_encode_ao(CLI::App& app, Commands& out);        // cmd_ao.cpp
+void add_decode(CLI::App& app, Commands& out);           // cmd_decode.cpp
+
+// Adds --allow-outside-uris (read glTF buffers outside the input's folder) to a command that loads
+// a mesh; load_mesh() and load_positions() then honour it.
+void add_input_flags(CLI::App& cmd);
 
 // Loads a mesh file; on failure prints the error and sets `exit_code`.
 std::optional<MeshFile> load_mesh(const std::filesystem::path& path, int& exit_code);
@@ -64,6 +68,28 @@ std::string format_bytes(uint64_t n);
 std::string format_number(double v);
 // True if both name the same existing file.
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
+
+// The output rules of every command that writes (docs/cli.md "Outputs"): no input is ever
+// written (compared by inode, so links and other spellings are caught); an existing file the user
+// did not name (a sidecar, an extracted record) is replaced only with --overwrite; devices and
+// FIFOs are opened and written, never replaced. `inputs`: every file the command read.
+WriteOptions write_options(const std::vector<std::filesystem::path>& inputs,
+                           bool replace_existing = true);
+MeshFile::SaveOptions save_options(const MeshFile& file,
+                                   const std::vector<std::filesystem::path>& more_inputs,
+                                   bool overwrite);
+// Before any work: if `out` is one of `inputs`, prints the refusal and returns its exit code.
+// `overwrite_hint`: the command has --overwrite (which lets -o name the mesh input only).
+std::optional<int> refuse_output_over_input(const std::string& out,
+                                            const std::vector<std::filesystem::path>& inputs,
+                                            bool overwrite_hint);
+
+// Installs the SIGTERM/SIGINT/SIGHUP handler that removes this process's temporary files and then
+// ends it the usual way (main() calls it once).
+void install_cleanup_handlers();
+
+// Parses a non-negative integer option value strictly (no sign, no wrap-around): a CLI11 validator.
+CLI::Validator non_negative_integer();
 
 // Where a record's body is printable text, the text; otherwise an empty optional.
 std::optional<std::string> printable_text(const Record& r);

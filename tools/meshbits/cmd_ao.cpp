@@ -97,11 +97,12 @@ int run_encode_ao(EncodeAoArgs a) {
   if (!ao_record_bits_valid(a.bits)) return usage_error("--bits must be 1..8 or 16");
   if (a.fast) a.rays = kAoRaysFast;
   if (a.exact) a.rays = kAoRaysExact;
-  if (!std::isfinite(a.bias) || a.bias < 0)
-    return usage_error("--bias must be a finite number >= 0 (x bbox diagonal)");
-  if (!std::isfinite(a.max_distance) || a.max_distance < 0) {
-    return usage_error(
-        "--max-distance must be a finite number >= 0 (x bbox diagonal; 0 = infinite)");
+  if (!std::isfinite(a.bias) || a.bias < 0 || a.bias > kAoMaxBias)
+    return usage_error("--bias must be a number in 0.." + format_number(kAoMaxBias) +
+                       " (x bbox diagonal)");
+  if (!std::isfinite(a.max_distance) || a.max_distance < 0 || a.max_distance > kAoMaxDistance) {
+    return usage_error("--max-distance must be a number in 0.." + format_number(kAoMaxDistance) +
+                       " (x bbox diagonal; 0 = infinite)");
   }
   if (!a.overwrite && same_file(a.input, a.output)) {
     return fail(a.output, Status::kInvalidArgument, "is the input file",
@@ -113,6 +114,7 @@ int run_encode_ao(EncodeAoArgs a) {
   int code = kExitOk;
   std::optional<MeshFile> file = load_mesh(a.input, code);
   if (!file) return code;
+  if (Result<void> w = file->check_writable(); !w) return fail(a.input, w.error());
   if (g_interrupted) return cancelled(a.input);
   const std::span<float> xyz = file->positions();
   const Reservoir res(xyz);
@@ -232,7 +234,7 @@ int run_encode_ao(EncodeAoArgs a) {
   // Once the atomic save has begun it completes (milliseconds); an interrupt after this point is
   // ignored.
   const auto t_save = Clock::now();
-  if (Result<void> saved = file->save(a.output, MeshFile::SaveOptions{a.overwrite}); !saved) {
+  if (Result<void> saved = file->save(a.output, save_options(*file, {}, a.overwrite)); !saved) {
     return fail(a.output, saved.error());
   }
   const double save_ms = ms_since(t_save);
@@ -262,7 +264,7 @@ int run_encode_ao(EncodeAoArgs a) {
                           {"embed", embed_ms},
                           {"save", save_ms},
                           {"total", total_ms}}}};
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else if (!a.quiet) {
     std::cout << "encoded AO record '" << a.name << "' into " << a.output << ": " << a.bits
               << " bits x " << layout.group_count() << " groups (" << a.rays << " rays, seed "
@@ -324,12 +326,14 @@ nlohmann::json ao_record_json(const Record& record, const Reservoir& reservoir,
 void add_encode_ao(CLI::App& app, Commands& out) {
   auto* cmd = app.add_subcommand("encode-ao",
                                  "Bake ambient occlusion (Embree) and store it in the mesh's bits");
+  add_input_flags(*cmd);
   auto a = std::make_shared<EncodeAoArgs>();
   cmd->add_option("FILE", a->input, "Triangle mesh (.glb, .gltf, .obj)")->required();
   cmd->add_option("-o,--output", a->output,
                   "Output mesh (same format; never the input unless --overwrite)")
       ->required();
-  cmd->add_option("--bits", a->bits, "Bits per AO value: 1..8, or 16 (default 6)");
+  cmd->add_option("--bits", a->bits, "Bits per AO value: 1..8, or 16 (default 6)")
+      ->check(non_negative_integer());
   auto* rays = cmd->add_option("--rays", a->rays, "Rays per vertex (default 256)")
                    ->check(CLI::Range(1u, kAoMaxRays));
   auto* fast =
@@ -338,7 +342,8 @@ void add_encode_ao(CLI::App& app, Commands& out) {
   rays->excludes(fast)->excludes(exact);
   fast->excludes(exact);
   cmd->add_option("--seed", a->seed,
-                  "Sampling seed (same seed and mesh: same output bytes; default 0)");
+                  "Sampling seed (same seed and mesh: same output bytes; default 0)")
+      ->check(non_negative_integer());
   cmd->add_option("--bias", a->bias,
                   "Ray origin offset along the normal, x bbox diagonal (default 1e-4)");
   cmd->add_option("--max-distance", a->max_distance,
@@ -351,7 +356,9 @@ void add_encode_ao(CLI::App& app, Commands& out) {
   cmd->add_flag("--replace-all", a->replace_all, "Drop the records already in the mesh");
   cmd->add_flag("--discard-damaged", a->discard_damaged,
                 "Overwrite a payload that is present but damaged");
-  cmd->add_flag("--overwrite", a->overwrite, "Allow -o to name the input file");
+  cmd->add_flag(
+      "--overwrite", a->overwrite,
+      "Allow -o to name the input mesh, and a .gltf's new .bin to replace an existing file");
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress and no report on success");
   cmd->footer(

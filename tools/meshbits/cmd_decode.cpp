@@ -22,13 +22,13 @@ namespace fs = std::filesystem;
 
 struct DecodeArgs {
   std::string input, output, name, extract_dir;
-  bool json = false;
+  bool json = false, overwrite = false;
 };
 
 std::string names_of(const Container& c) {
   std::string s;
   for (const Record& r : c.records)
-    s += (s.empty() ? "'" : ", '") + r.name + "' (" + record_type_name(r.type) + ")";
+    s += (s.empty() ? "'" : ", '") + escape_name(r.name) + "' (" + record_type_name(r.type) + ")";
   return s;
 }
 
@@ -38,11 +38,23 @@ std::string names_of(const Container& c) {
 // case-insensitive file systems) gets "_2", "_3", ... before its extension.
 std::string safe_file_name(const std::string& name, size_t index, std::set<std::string>& used) {
   std::string s;
-  for (char ch : name) {
-    const auto c = static_cast<unsigned char>(ch);
-    const bool bad = c < 0x20 || c == 0x7F || ch == '/' || ch == '\\' || ch == ':' || ch == '*' ||
-                     ch == '?' || ch == '"' || ch == '<' || ch == '>' || ch == '|';
-    s.push_back(bad ? '_' : ch);
+  for (size_t i = 0; i < name.size();) {
+    uint32_t cp = 0;
+    const size_t len = utf8_sequence(name, i, cp);
+    if (len == 0 || cp < 0x20 || (cp >= 0x7F && cp <= 0x9F)) {  // also bytes that are not UTF-8
+      s.push_back('_');
+      i += len == 0 ? 1 : len;
+      continue;
+    }
+    const char ch = name[i];
+    const bool bad = ch == '/' || ch == '\\' || ch == ':' || ch == '*' || ch == '?' || ch == '"' ||
+                     ch == '<' || ch == '>' || ch == '|';
+    if (bad) {
+      s.push_back('_');
+    } else {
+      s.append(name, i, len);
+    }
+    i += len;
   }
   if (s.find_first_not_of('.') == std::string::npos) s = "record_" + std::to_string(index + 1);
   auto lower = [](std::string t) {
@@ -68,8 +80,8 @@ struct Entry {
 
 int run_decode(const DecodeArgs& a) {
   const bool want_out = !a.output.empty();
-  if (want_out && same_file(a.input, a.output)) {
-    return fail(a.output, Status::kInvalidArgument, "is the input file", "choose another -o");
+  if (want_out) {
+    if (auto refused = refuse_output_over_input(a.output, {a.input}, false)) return *refused;
   }
   if (want_out) {
     Result<FileFormat> in_format = format_from_extension(a.input);
@@ -84,6 +96,10 @@ int run_decode(const DecodeArgs& a) {
   int code = kExitOk;
   std::optional<MeshFile> file = load_mesh(a.input, code);
   if (!file) return code;
+  const std::vector<fs::path> inputs = file->input_files();
+  if (want_out) {
+    if (auto refused = refuse_output_over_input(a.output, inputs, false)) return *refused;
+  }
   const Reservoir res(file->positions());
   Result<LocatedPayload> payload = read_payload(res);
   if (!payload) {
@@ -144,7 +160,8 @@ int run_decode(const DecodeArgs& a) {
   }
   if (want_out && !chosen->ao->ok()) {
     fail(a.input, chosen->ao->error(),
-         "AO record '" + chosen->record->name + "' cannot be used; nothing was written");
+         "AO record '" + escape_name(chosen->record->name) +
+             "' cannot be used; nothing was written");
     return kExitNoPayload;
   }
 
@@ -157,15 +174,41 @@ int run_decode(const DecodeArgs& a) {
                   "cannot create the extraction folder: " + ec.message());
     }
     std::set<std::string> used;
+    std::vector<fs::path> paths(entries.size());
     for (size_t i = 0; i < entries.size(); ++i) {
       const Record& r = *entries[i].record;
       if (r.type != static_cast<uint8_t>(RecordType::kBlob) &&
           r.type != static_cast<uint8_t>(RecordType::kText)) {
         continue;
       }
-      const fs::path p = fs::path(a.extract_dir) / safe_file_name(r.name, i, used);
-      if (Result<void> w = write_file_atomically(p, r.body); !w) return fail(p.string(), w.error());
-      entries[i].file = p.string();
+      paths[i] = fs::path(a.extract_dir) / safe_file_name(r.name, i, used);
+      // Every refusal before the first write: nothing is extracted unless everything can be.
+      std::error_code sec;
+      const bool exists = fs::exists(fs::symlink_status(paths[i], sec));
+      for (const fs::path& in : inputs) {
+        if (exists && same_file(paths[i], in))
+          return fail(paths[i].string(), Status::kInvalidArgument,
+                      "is an input of this command; refusing to overwrite it",
+                      "extract into another folder");
+      }
+      if (exists && !a.overwrite)
+        return fail(paths[i].string(), Status::kInvalidArgument,
+                    "already exists; nothing was extracted",
+                    "pass --overwrite to replace existing files (never the input), or extract into "
+                    "an empty folder");
+    }
+    for (size_t i = 0; i < entries.size(); ++i) {
+      if (paths[i].empty()) continue;
+      const fs::path& p = paths[i];
+      const Record& r = *entries[i].record;
+      if (Result<void> w = write_file_atomically(p, r.body, write_options(inputs, a.overwrite));
+          !w) {
+        return fail(p.string(), w.error(),
+                    w.status() == Status::kInvalidArgument && !a.overwrite
+                        ? "pass --overwrite to replace existing files (never the input)"
+                        : "");
+      }
+      entries[i].file = p.string();  // the folder as given, plus a name that is valid UTF-8
     }
   }
 
@@ -178,23 +221,24 @@ int run_decode(const DecodeArgs& a) {
       rgb[3 * v] = rgb[3 * v + 1] = rgb[3 * v + 2] = per_vertex[v];
     const bool obj = file->format() == FileFormat::kObj;
     Result<void> w =
-        save_with_vertex_colors(*file, a.output, rgb, obj ? std::span<const float>() : per_vertex);
+        save_with_vertex_colors(*file, a.output, rgb, obj ? std::span<const float>() : per_vertex,
+                                save_options(*file, {}, a.overwrite));
     if (!w) return fail(a.output, w.error());
   }
 
   if (a.json) {
-    nlohmann::json j = {
-        {"file", a.input},
-        {"settings", c.settings.describe(res.stats().e_ref)},
-        {"container_bits", payload->bits},
-        {"output", want_out ? nlohmann::json(a.output) : nlohmann::json(nullptr)},
-        {"ao_record", want_out ? nlohmann::json(chosen->record->name) : nlohmann::json(nullptr)},
-        {"extract_dir",
-         a.extract_dir.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.extract_dir)}};
+    nlohmann::json j = {{"file", a.input},
+                        {"settings", c.settings.describe(res.stats().e_ref)},
+                        {"container_bits", payload->bits},
+                        {"output", want_out ? nlohmann::json(a.output) : nlohmann::json(nullptr)},
+                        {"ao_record", want_out ? nlohmann::json(escape_name(chosen->record->name))
+                                               : nlohmann::json(nullptr)},
+                        {"extract_dir", a.extract_dir.empty() ? nlohmann::json(nullptr)
+                                                              : nlohmann::json(a.extract_dir)}};
     j["records"] = nlohmann::json::array();
     for (const Entry& e : entries) {
       const Record& r = *e.record;
-      nlohmann::json x = {{"name", r.name},
+      nlohmann::json x = {{"name", escape_name(r.name)},
                           {"type", record_type_name(r.type)},
                           {"type_id", r.type},
                           {"bytes", r.body.size()}};
@@ -210,7 +254,7 @@ int run_decode(const DecodeArgs& a) {
       if (!e.file.empty()) x["file"] = e.file;
       j["records"].push_back(x);
     }
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return kExitOk;
   }
   std::ostringstream o;
@@ -221,7 +265,7 @@ int run_decode(const DecodeArgs& a) {
     const Record& r = *e.record;
     o << "  " << i + 1 << ". " << record_type_name(r.type);
     if (r.type == 0 || r.type > 4) o << " (type " << int(r.type) << ")";
-    o << " '" << r.name << "', " << format_bytes(r.body.size());
+    o << " '" << escape_name(r.name) << "', " << format_bytes(r.body.size());
     if (e.ao) {
       o << ": "
         << (e.ao->ok() ? describe_ao(**e.ao) : "cannot be decoded: " + e.ao->error().message);
@@ -253,6 +297,7 @@ int run_decode(const DecodeArgs& a) {
 void add_decode(CLI::App& app, Commands& out) {
   auto* cmd = app.add_subcommand(
       "decode", "Read every record: AO as vertex colours, blobs and texts as files");
+  add_input_flags(*cmd);
   auto a = std::make_shared<DecodeArgs>();
   cmd->add_option("FILE", a->input, "Mesh carrying a payload (.glb, .gltf, .obj)")->required();
   cmd->add_option(
@@ -262,6 +307,9 @@ void add_decode(CLI::App& app, Commands& out) {
   cmd->add_option("--extract-dir", a->extract_dir,
                   "Write every blob and text record into this folder");
   cmd->add_flag("--json", a->json, "Print the record summary as JSON on stdout");
+  cmd->add_flag(
+      "--overwrite", a->overwrite,
+      "Let --extract-dir files and a .gltf's new .bin replace existing files (never an input)");
   cmd->footer(
       "Without -o nothing but --extract-dir is written. glTF output: COLOR_0 (grey = AO) and a "
       "float _AO\n"

@@ -1,4 +1,5 @@
-// meshbits embed FILE -o OUT (--file PATH | --text STRING) [--name NAME] [--tolerance EPS | --bits K]
+// meshbits embed FILE -o OUT (--file PATH | --text STRING) [--name NAME] [--tolerance EPS | --bits
+// K]
 #include <nlohmann/json.hpp>
 
 #include <iostream>
@@ -17,27 +18,19 @@ struct EmbedArgs {
 
 int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
   const bool has_file = cmd.count("--file") > 0, has_text = cmd.count("--text") > 0;
-  if (has_file == has_text) return usage_error("embed needs exactly one of --file PATH or --text STRING");
-  Record rec;
-  if (has_file) {
-    Result<std::vector<uint8_t>> data = read_file(a.file);
-    if (!data.ok()) return fail(a.file, data.error());
-    rec.type = static_cast<uint8_t>(RecordType::kBlob);
-    rec.body = std::move(*data);
-    rec.name = cmd.count("--name") ? a.name : std::filesystem::path(a.file).filename().string();
-  } else {
-    rec.type = static_cast<uint8_t>(RecordType::kText);
-    rec.body.assign(a.text.begin(), a.text.end());
-    rec.name = cmd.count("--name") ? a.name : "note";
-  }
-
+  if (has_file == has_text)
+    return usage_error("embed needs exactly one of --file PATH or --text STRING");
   if (!a.overwrite && same_file(a.input, a.output)) {
     return fail(a.output, Status::kInvalidArgument, "is the input file",
                 "choose another -o, or pass --overwrite to replace the input");
   }
+  std::vector<std::filesystem::path> other_inputs;
+  if (has_file) other_inputs.push_back(a.file);
+  if (auto refused = refuse_output_over_input(a.output, other_inputs, true)) return *refused;
   int code = kExitOk;
   std::optional<MeshFile> file = load_positions(a.input, code);
   if (!file) return code;
+  if (Result<void> w = file->check_writable(); !w) return fail(a.input, w.error());
   const std::span<float> xyz = file->positions();
   const PositionStats stats = analyse_positions(xyz);
   if (stats.nonfinite > 0) {
@@ -54,24 +47,59 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
     if (!s.ok()) return fail(a.input, s.error());
     opt.settings = *s;
   }
+
+  Record rec;
+  if (has_file) {
+    // The size first: a file larger than the mesh can hold is refused before it is read.
+    Result<uint64_t> size = regular_file_size(a.file);
+    if (!size) return fail(a.file, size.error());
+    const Reservoir res(xyz);
+    Result<LocatedPayload> present = read_payload(res);
+    const ReservoirSettings settings =
+        opt.settings ? *opt.settings
+                     : (present ? present->container.settings : res.default_settings());
+    const uint64_t capacity_bytes = res.layout(settings).capacity_bits / 8;
+    if (*size > capacity_bytes || *size > kMaxBodyBytes) {
+      return fail(a.file, Status::kDoesNotFit,
+                  "the payload needs " + format_bytes(*size) +
+                      " (the size of this file; not read), but " + a.input + " holds at most " +
+                      format_bytes(capacity_bytes) + " at " + settings.describe(stats.e_ref),
+                  "use a smaller payload, a larger --tolerance, or more --bits");
+    }
+    Result<std::vector<uint8_t>> data = read_file(a.file);
+    if (!data.ok()) return fail(a.file, data.error());
+    rec.type = static_cast<uint8_t>(RecordType::kBlob);
+    rec.body = std::move(*data);
+    rec.name = cmd.count("--name") ? a.name : std::filesystem::path(a.file).filename().string();
+  } else {
+    rec.type = static_cast<uint8_t>(RecordType::kText);
+    rec.body.assign(a.text.begin(), a.text.end());
+    rec.name = cmd.count("--name") ? a.name : "note";
+  }
   const std::string name = rec.name;
   const size_t body = rec.body.size();
   Result<WriteReport> rep = embed_records(xyz, {std::move(rec)}, opt);
   if (!rep.ok()) {
     std::string hint;
     switch (rep.status()) {
-      case Status::kDoesNotFit: hint = "use a smaller payload, a larger --tolerance, or more --bits"; break;
+      case Status::kDoesNotFit:
+        hint = "use a smaller payload, a larger --tolerance, or more --bits";
+        break;
       case Status::kChecksumMismatch:
       case Status::kTruncated:
       case Status::kMalformedRecord:
-      case Status::kUnsupportedVersion: hint = "pass --discard-damaged to replace it"; break;
-      case Status::kInvalidArgument: hint = "check --name and the payload"; break;
-      default: break;
+      case Status::kUnsupportedVersion:
+        hint = "pass --discard-damaged to replace it";
+        break;
+      case Status::kInvalidArgument:
+        hint = "check --name and the payload";
+        break;
+      default:
+        break;
     }
     return fail(a.input, rep.error(), hint);
   }
-  MeshFile::SaveOptions so;
-  so.allow_overwrite_input = a.overwrite;
+  const MeshFile::SaveOptions so = save_options(*file, other_inputs, a.overwrite);
   if (Result<void> saved = file->save(a.output, so); !saved.ok()) {
     return fail(a.output, saved.error());
   }
@@ -86,13 +114,15 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
                         {"measured_displacement", rep->measured_displacement},
                         {"max_displacement", rep->bound.axis},
                         {"replaced_settings", rep->replaced_settings}};
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else if (!a.quiet) {
-    std::cout << "embedded '" << name << "' (" << format_bytes(body) << ") into " << a.output << ": container "
-              << rep->bits << " bits in " << rep->groups_used << " groups at "
+    std::cout << "embedded '" << name << "' (" << format_bytes(body) << ") into " << a.output
+              << ": container " << rep->bits << " bits in " << rep->groups_used << " groups at "
               << rep->settings.describe(stats.e_ref) << "; " << rep->coordinates_changed
-              << " coordinates changed, max displacement " << format_number(std::max(
-                     {rep->measured_displacement[0], rep->measured_displacement[1], rep->measured_displacement[2]}))
+              << " coordinates changed, max displacement "
+              << format_number(
+                     std::max({rep->measured_displacement[0], rep->measured_displacement[1],
+                               rep->measured_displacement[2]}))
               << " (bound " << format_number(rep->bound.max()) << ")\n";
   }
   return kExitOk;
@@ -102,26 +132,36 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
 
 void add_embed(CLI::App& app, Commands& out) {
   auto* cmd = app.add_subcommand("embed", "Embed a file or a text into a mesh's low mantissa bits");
+  add_input_flags(*cmd);
   auto a = std::make_shared<EmbedArgs>();
   cmd->add_option("FILE", a->input, "Mesh to embed into (.glb, .gltf, .obj)")->required();
-  cmd->add_option("-o,--output", a->output, "Output mesh (same format; never the input unless --overwrite)")
+  cmd->add_option("-o,--output", a->output,
+                  "Output mesh (same format; never the input unless --overwrite)")
       ->required();
   auto* f = cmd->add_option("--file", a->file, "Embed this file as a blob record");
   auto* t = cmd->add_option("--text", a->text, "Embed this UTF-8 text as a text record");
   f->excludes(t);
-  cmd->add_option("--name", a->name, "Record name (default: the file's name, or 'note' for --text)");
-  auto* tol = cmd->add_option("--tolerance", a->tolerance,
-                              "Max change per coordinate, in mesh units (rounded down to a power of two)");
+  cmd->add_option("--name", a->name,
+                  "Record name (default: the file's name, or 'note' for --text)");
+  auto* tol =
+      cmd->add_option("--tolerance", a->tolerance,
+                      "Max change per coordinate, in mesh units (rounded down to a power of two)");
   auto* bits = cmd->add_option("--bits", a->bits, "Fixed bits per coordinate instead (1..23)")
                    ->check(CLI::Range(1, 23));
   tol->excludes(bits);
   cmd->add_flag("--replace-all", a->replace_all, "Drop the records already in the mesh");
-  cmd->add_flag("--discard-damaged", a->discard_damaged, "Overwrite a payload that is present but damaged");
-  cmd->add_flag("--overwrite", a->overwrite, "Allow -o to name the input file");
+  cmd->add_flag("--discard-damaged", a->discard_damaged,
+                "Overwrite a payload that is present but damaged");
+  cmd->add_flag(
+      "--overwrite", a->overwrite,
+      "Allow -o to name the input mesh, and a .gltf's new .bin to replace an existing file");
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
-  cmd->footer("Records already in the mesh are kept (one with the same name is replaced) and keep their settings\n"
-              "unless --tolerance/--bits is given. Default tolerance: 2^(floor(log2(bbox diagonal)) - 14).");
+  cmd->footer(
+      "Records already in the mesh are kept (one with the same name is replaced) and keep their "
+      "settings\n"
+      "unless --tolerance/--bits is given. Default tolerance: 2^(floor(log2(bbox diagonal)) - "
+      "14).");
   out.push_back({cmd, [a, cmd] { return run_embed(*a, *cmd); }});
 }
 

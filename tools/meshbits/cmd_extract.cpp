@@ -11,49 +11,67 @@ namespace {
 
 std::string names_of(const Container& c) {
   std::string s;
-  for (const Record& r : c.records) s += (s.empty() ? "'" : ", '") + r.name + "'";
+  for (const Record& r : c.records) s += (s.empty() ? "'" : ", '") + escape_name(r.name) + "'";
   return s;
 }
 
 // Loads FILE and reads its payload; on failure prints the error and sets `code`.
-std::optional<LocatedPayload> load_payload(const std::string& path, int& code, PositionStats* stats = nullptr) {
+std::optional<LocatedPayload> load_payload(const std::string& path, int& code,
+                                           PositionStats* stats = nullptr,
+                                           std::vector<std::filesystem::path>* inputs = nullptr) {
   std::optional<MeshFile> file = load_positions(path, code);
   if (!file) return std::nullopt;
+  if (inputs) *inputs = file->input_files();
   const Reservoir res(file->positions());
   if (stats) *stats = res.stats();
   Result<LocatedPayload> p = read_payload(res);
   if (!p.ok()) {
     code = fail(path, p.error(),
-                p.status() == Status::kNoPayload ? "embed one with 'meshbits embed'" : "the payload cannot be trusted");
+                p.status() == Status::kNoPayload ? "embed one with 'meshbits embed'"
+                                                 : "the payload cannot be trusted");
     return std::nullopt;
   }
   return std::move(*p);
 }
 
-int run_extract(const std::string& path, const std::string& name, bool has_name, const std::string& out) {
+int run_extract(const std::string& path, const std::string& name, bool has_name,
+                const std::string& out) {
   int code = kExitOk;
-  std::optional<LocatedPayload> p = load_payload(path, code);
+  if (auto refused = refuse_output_over_input(out, {path}, false)) return *refused;
+  std::vector<std::filesystem::path> inputs;
+  std::optional<LocatedPayload> p = load_payload(path, code, nullptr, &inputs);
   if (!p) return code;
+  if (auto refused = refuse_output_over_input(out, inputs, false)) return *refused;
   const Container& c = p->container;
   const Record* rec = nullptr;
   if (has_name) {
     rec = c.find(name);
-    if (!rec) return fail(path, Status::kNotFound, "no record named '" + name + "'", "records: " + names_of(c));
+    if (!rec)
+      return fail(path, Status::kNotFound, "no record named '" + escape_name(name) + "'",
+                  "records: " + names_of(c));
   } else {
     for (const Record& r : c.records) {
-      if (r.type != static_cast<uint8_t>(RecordType::kBlob) && r.type != static_cast<uint8_t>(RecordType::kText)) continue;
-      if (rec) return usage_error(path + " carries several records (" + names_of(c) + "): name one with --name");
+      if (r.type != static_cast<uint8_t>(RecordType::kBlob) &&
+          r.type != static_cast<uint8_t>(RecordType::kText))
+        continue;
+      if (rec)
+        return usage_error(path + " carries several records (" + names_of(c) +
+                           "): name one with --name");
       rec = &r;
     }
-    if (!rec) return fail(path, Status::kNotFound, "no blob or text record", "records: " + names_of(c) + "; use --name");
+    if (!rec)
+      return fail(path, Status::kNotFound, "no blob or text record",
+                  "records: " + names_of(c) + "; use --name");
   }
   if (out == "-") {
-    if (std::fwrite(rec->body.data(), 1, rec->body.size(), stdout) != rec->body.size() || std::fflush(stdout) != 0) {
+    if (std::fwrite(rec->body.data(), 1, rec->body.size(), stdout) != rec->body.size() ||
+        std::fflush(stdout) != 0) {
       return fail("stdout", Status::kIoError, "write failed");
     }
     return kExitOk;
   }
-  if (Result<void> w = write_file_atomically(out, rec->body); !w.ok()) return fail(out, w.error());
+  if (Result<void> w = write_file_atomically(out, rec->body, write_options(inputs)); !w.ok())
+    return fail(out, w.error());
   return kExitOk;
 }
 
@@ -62,7 +80,10 @@ int run_verify(const std::string& path, bool json, bool quiet) {
   PositionStats stats;
   std::optional<LocatedPayload> p = load_payload(path, code, &stats);
   if (!p) {
-    if (json) std::cout << nlohmann::json{{"file", path}, {"ok", false}, {"exit_code", code}}.dump() << "\n";
+    if (json)
+      std::cout << nlohmann::json{{"file", path}, {"ok", false}, {"exit_code", code}}.dump(
+                       -1, ' ', false, nlohmann::json::error_handler_t::replace)
+                << "\n";
     return code;
   }
   if (json) {
@@ -71,12 +92,12 @@ int run_verify(const std::string& path, bool json, bool quiet) {
                                 {"records", p->container.records.size()},
                                 {"bits", p->bits},
                                 {"settings", p->container.settings.describe(stats.e_ref)}}
-                     .dump()
+                     .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
               << "\n";
   } else if (!quiet) {
     std::cout << path << ": ok, " << p->container.records.size() << " record"
-              << (p->container.records.size() == 1 ? "" : "s") << " (" << names_of(p->container) << "), " << p->bits
-              << " bits, checksums match\n";
+              << (p->container.records.size() == 1 ? "" : "s") << " (" << names_of(p->container)
+              << "), " << p->bits << " bits, checksums match\n";
   }
   return kExitOk;
 }
@@ -84,19 +105,27 @@ int run_verify(const std::string& path, bool json, bool quiet) {
 }  // namespace
 
 void add_extract(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("extract", "Write a record's bytes from a mesh's payload to a file");
+  auto* cmd =
+      app.add_subcommand("extract", "Write a record's bytes from a mesh's payload to a file");
+  add_input_flags(*cmd);
   struct Args {
     std::string path, name, out;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("FILE", a->path, "Mesh carrying a payload")->required();
   cmd->add_option("--name", a->name, "Record to extract (default: the only blob/text record)");
-  cmd->add_option("-o,--output", a->out, "Output file, or - for stdout")->required();
-  out.push_back({cmd, [a, cmd] { return run_extract(a->path, a->name, cmd->count("--name") > 0, a->out); }});
+  cmd->add_option("-o,--output", a->out,
+                  "Output file, or - for stdout (never an input; devices and FIFOs are written, "
+                  "not replaced)")
+      ->required();
+  out.push_back(
+      {cmd, [a, cmd] { return run_extract(a->path, a->name, cmd->count("--name") > 0, a->out); }});
 }
 
 void add_verify(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("verify", "Exit 0 if the mesh carries an intact payload, 3 otherwise");
+  auto* cmd =
+      app.add_subcommand("verify", "Exit 0 if the mesh carries an intact payload, 3 otherwise");
+  add_input_flags(*cmd);
   struct Args {
     std::string path;
     bool json = false, quiet = false;

@@ -23,7 +23,9 @@ namespace meshbits::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 // Recipe, mesh and geometry problems are data errors (exit 2), also when the library reports
 // them as kInvalidArgument (which for options means a usage error).
@@ -35,7 +37,7 @@ int fail_data(const std::string& where, const Error& e, const std::string& hint 
 std::string names_of(const Container& c) {
   std::string s;
   for (const Record& r : c.records)
-    s += (s.empty() ? "'" : ", '") + r.name + "' (" + record_type_name(r.type) + ")";
+    s += (s.empty() ? "'" : ", '") + escape_name(r.name) + "' (" + record_type_name(r.type) + ")";
   return s;
 }
 
@@ -50,8 +52,8 @@ BoundingBox to_bbox(const Box3& b) {
 
 std::string box_string(const BoundingBox& b) {
   std::ostringstream o;
-  o << std::setprecision(9) << "[" << b.min[0] << ", " << b.min[1] << ", " << b.min[2] << "] .. [" << b.max[0] << ", "
-    << b.max[1] << ", " << b.max[2] << "]";
+  o << std::setprecision(9) << "[" << b.min[0] << ", " << b.min[1] << ", " << b.min[2] << "] .. ["
+    << b.max[0] << ", " << b.max[1] << ", " << b.max[2] << "]";
   return o.str();
 }
 
@@ -60,12 +62,14 @@ std::string box_string(const BoundingBox& b) {
 // Checks it is a closed, oriented, self-intersection-free solid; on failure prints why.
 std::optional<SolidMesh> closed_solid(const std::string& path, const Mesh& mesh, int& code) {
   if (mesh.triangle_count() == 0) {
-    code = fail(path, Status::kInvalidMesh, "has no triangles", "fracture needs a closed triangle mesh");
+    code = fail(path, Status::kInvalidMesh, "has no triangles",
+                "fracture needs a closed triangle mesh");
     return std::nullopt;
   }
   SolidMesh solid = solid_from_mesh(mesh);
   if (Result<void> ok = check_solid(solid, "mesh"); !ok) {
-    code = fail(path, ok.error(), "fracture rebuilds sealed fragments, so the mesh must be a closed solid");
+    code = fail(path, ok.error(),
+                "fracture rebuilds sealed fragments, so the mesh must be a closed solid");
     return std::nullopt;
   }
   return solid;
@@ -83,9 +87,11 @@ int run_encode(const EncodeArgs& a) {
   if (!a.overwrite && same_file(a.input, a.output))
     return fail(a.output, Status::kInvalidArgument, "is the input file",
                 "choose another -o, or pass --overwrite to replace the input");
+  if (auto refused = refuse_output_over_input(a.output, {a.recipe}, true)) return *refused;
   int code = kExitOk;
   std::optional<MeshFile> file = load_mesh(a.input, code);
   if (!file) return code;
+  if (Result<void> w = file->check_writable(); !w) return fail(a.input, w.error());
   const std::span<float> xyz = file->positions();
   const Reservoir res(xyz);
   if (!check_finite(a.input, res, code)) return code;
@@ -103,12 +109,16 @@ int run_encode(const EncodeArgs& a) {
   // the frame depends on them.
   Result<LocatedPayload> existing = read_payload(res);
   if (!existing.ok() && existing.status() != Status::kNoPayload)
-    return fail(a.input, existing.error(), "the file carries a damaged payload; repair or re-export it first");
-  const ReservoirSettings settings = existing.ok() ? existing->container.settings : res.default_settings();
+    return fail(a.input, existing.error(),
+                "the file carries a damaged payload; repair or re-export it first");
+  const ReservoirSettings settings =
+      existing.ok() ? existing->container.settings : res.default_settings();
   const BoundingBox frame = fracture_frame(res, settings);
 
   Result<Recipe> quantized = quantize(*recipe, frame);
-  if (!quantized) return fail_data(a.recipe, quantized.error(), "the record stores coordinates within the mesh's frame");
+  if (!quantized)
+    return fail_data(a.recipe, quantized.error(),
+                     "the record stores coordinates within the mesh's frame");
   Result<BitReport> bits = bit_report(*recipe, frame);
   if (!bits) return fail_data(a.recipe, bits.error());
   Result<Record> record = make_fracture_record(*recipe, frame, a.name);
@@ -118,7 +128,8 @@ int run_encode(const EncodeArgs& a) {
   Result<WriteReport> rep = embed_records(xyz, {std::move(*record)});
   if (!rep) {
     std::string hint;
-    if (rep.status() == Status::kDoesNotFit) hint = "the mesh is too small for this recipe: use fewer cutters";
+    if (rep.status() == Status::kDoesNotFit)
+      hint = "the mesh is too small for this recipe: use fewer cutters";
     if (rep.status() == Status::kInvalidArgument) hint = "check --name";
     return rep.status() == Status::kInvalidArgument ? fail(a.input, rep.error(), hint)
                                                     : fail_data(a.input, rep.error(), hint);
@@ -127,19 +138,24 @@ int run_encode(const EncodeArgs& a) {
   // cutters that build on the encoded mesh.
   const Reservoir after(xyz);
   Result<LocatedPayload> back = read_payload(after);
-  if (!back || !(back->container.settings == settings) || !(fracture_frame(after, settings) == frame))
-    return fail(a.input, Status::kInvalidMesh, "internal check failed: the record does not read back in the same frame");
+  if (!back || !(back->container.settings == settings) ||
+      !(fracture_frame(after, settings) == frame))
+    return fail(a.input, Status::kInvalidMesh,
+                "internal check failed: the record does not read back in the same frame");
   const Record* stored = back->container.find(a.name);
-  Result<Recipe> decoded = stored ? read_fracture_record(*stored, frame) : Result<Recipe>(Status::kNotFound, "missing");
+  Result<Recipe> decoded =
+      stored ? read_fracture_record(*stored, frame) : Result<Recipe>(Status::kNotFound, "missing");
   if (!decoded || !(*decoded == *quantized))
-    return fail(a.input, Status::kInvalidMesh, "internal check failed: the fracture record does not decode to the recipe");
+    return fail(a.input, Status::kInvalidMesh,
+                "internal check failed: the fracture record does not decode to the recipe");
   const SolidMesh encoded = solid_from_mesh(file->mesh());
   const auto t0 = Clock::now();
   Result<RecipeCutters> cutters = make_recipe_cutters(*decoded, encoded);
   const double cutters_ms = ms_since(t0);
   if (!cutters) return fail_data(a.recipe, cutters.error());
 
-  if (Result<void> saved = file->save(a.output, MeshFile::SaveOptions{a.overwrite}); !saved)
+  if (Result<void> saved = file->save(a.output, save_options(*file, {a.recipe}, a.overwrite));
+      !saved)
     return fail(a.output, saved.error());
 
   if (a.json) {
@@ -165,27 +181,30 @@ int run_encode(const EncodeArgs& a) {
       if (!e.paper_expression.empty()) x["paper_expression"] = e.paper_expression;
       j["elements"].push_back(x);
     }
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return kExitOk;
   }
   if (a.quiet) return kExitOk;
   std::ostringstream o;
-  o << "encoded fracture record '" << a.name << "' (" << describe_recipe(*decoded) << "; " << bits->bits
-    << " bits, the paper's format: " << bits->paper_bits << ") into " << a.output << ": container " << rep->bits
-    << " bits at " << settings.describe(res.stats().e_ref) << ", max displacement "
+  o << "encoded fracture record '" << a.name << "' (" << describe_recipe(*decoded) << "; "
+    << bits->bits << " bits, the paper's format: " << bits->paper_bits << ") into " << a.output
+    << ": container " << rep->bits << " bits at " << settings.describe(res.stats().e_ref)
+    << ", max displacement "
     << format_number(std::max({rep->measured_displacement[0], rep->measured_displacement[1],
                                rep->measured_displacement[2]}))
     << " (bound " << format_number(rep->bound.max()) << ")\n";
   if (a.report) {
-    o << "  " << std::left << std::setw(16) << "element" << std::right << std::setw(8) << "bits" << std::setw(12)
-      << "paper bits" << "  paper noise expression\n";
+    o << "  " << std::left << std::setw(16) << "element" << std::right << std::setw(8) << "bits"
+      << std::setw(12) << "paper bits"
+      << "  paper noise expression\n";
     for (const BitReportEntry& e : bits->entries)
-      o << "  " << std::left << std::setw(16) << e.element << std::right << std::setw(8) << e.bits << std::setw(12)
-        << e.paper_bits << "  " << e.paper_expression << "\n";
-    o << "  " << std::left << std::setw(16) << "total" << std::right << std::setw(8) << bits->bits << std::setw(12)
-      << bits->paper_bits << "  (" << record_bytes << " bytes; container overhead not included)\n";
-    o << "  frame " << box_string(frame) << "; " << cutters->triangle_count() << " cutter triangles built in "
-      << format_number(cutters_ms) << " ms\n";
+      o << "  " << std::left << std::setw(16) << e.element << std::right << std::setw(8) << e.bits
+        << std::setw(12) << e.paper_bits << "  " << e.paper_expression << "\n";
+    o << "  " << std::left << std::setw(16) << "total" << std::right << std::setw(8) << bits->bits
+      << std::setw(12) << bits->paper_bits << "  (" << record_bytes
+      << " bytes; container overhead not included)\n";
+    o << "  frame " << box_string(frame) << "; " << cutters->triangle_count()
+      << " cutter triangles built in " << format_number(cutters_ms) << " ms\n";
   }
   std::cout << o.str();
   return kExitOk;
@@ -213,7 +232,8 @@ Vec3d centroid(const SolidMesh& m, const Vec3d& origin, double& volume) {
     }
     const double d = (p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
                       p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
-                      p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0])) / 6;
+                      p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0])) /
+                     6;
     v += d;
     for (int a = 0; a < 3; ++a) c[a] += d * (p[0][a] + p[1][a] + p[2][a]) / 4;
   }
@@ -223,18 +243,20 @@ Vec3d centroid(const SolidMesh& m, const Vec3d& origin, double& volume) {
 }
 
 int run_fracture(const FractureArgs& a) {
-  if (!std::isfinite(a.explode)) return usage_error("--explode must be a finite distance");
+  if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1e30)
+    return usage_error("--explode must be a finite distance of at most 1e30 mesh units");
   {
     std::string ext = std::filesystem::path(a.output).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (ext != ".glb") return usage_error("fragments are written as GLB: name the output FILE.glb");
   }
-  if (!a.overwrite && same_file(a.input, a.output))
-    return fail(a.output, Status::kInvalidArgument, "is the input file", "choose another -o");
+  if (auto refused = refuse_output_over_input(a.output, {a.input}, false)) return *refused;
   const auto t_start = Clock::now();
   int code = kExitOk;
   std::optional<MeshFile> file = load_mesh(a.input, code);
   if (!file) return code;
+  const std::vector<std::filesystem::path> inputs = file->input_files();
+  if (auto refused = refuse_output_over_input(a.output, inputs, false)) return *refused;
   const Reservoir res(file->positions());
   if (!check_finite(a.input, res, code)) return code;
   const double load_ms = ms_since(t_start);
@@ -243,23 +265,30 @@ int run_fracture(const FractureArgs& a) {
   Result<LocatedPayload> payload = read_payload(res);
   if (!payload)
     return fail(a.input, payload.error(),
-                payload.status() == Status::kNoPayload ? "encode a recipe with 'meshbits encode-fracture'"
-                                                       : "the payload cannot be trusted");
+                payload.status() == Status::kNoPayload
+                    ? "encode a recipe with 'meshbits encode-fracture'"
+                    : "the payload cannot be trusted");
   const Container& c = payload->container;
   const Record* rec = nullptr;
   const uint8_t kType = static_cast<uint8_t>(RecordType::kFracture);
   if (!a.name.empty()) {
     rec = c.find(a.name);
-    if (!rec) return fail(a.input, Status::kNotFound, "no record named '" + a.name + "'", "records: " + names_of(c));
+    if (!rec)
+      return fail(a.input, Status::kNotFound, "no record named '" + a.name + "'",
+                  "records: " + names_of(c));
     if (rec->type != kType)
-      return fail(a.input, Status::kNotFound, "record '" + a.name + "' is a " + record_type_name(rec->type) +
-                                                  " record, not a fracture record", "records: " + names_of(c));
+      return fail(a.input, Status::kNotFound,
+                  "record '" + a.name + "' is a " + record_type_name(rec->type) +
+                      " record, not a fracture record",
+                  "records: " + names_of(c));
   } else if (const Record* named = c.find("fracture"); named && named->type == kType) {
     rec = named;
   } else {
     for (const Record& r : c.records) {
       if (r.type != kType) continue;
-      if (rec) return usage_error(a.input + " carries several fracture records (" + names_of(c) + "): name one with --name");
+      if (rec)
+        return usage_error(a.input + " carries several fracture records (" + names_of(c) +
+                           "): name one with --name");
       rec = &r;
     }
     if (!rec)
@@ -277,7 +306,8 @@ int run_fracture(const FractureArgs& a) {
   const double check_ms = ms_since(t0);
   t0 = Clock::now();
   Result<RecipeCutters> cutters = make_recipe_cutters(*recipe, *solid);
-  if (!cutters) return fail_data(a.input, cutters.error(), "fracture record '" + rec->name + "'");
+  if (!cutters)
+    return fail_data(a.input, cutters.error(), "fracture record '" + escape_name(rec->name) + "'");
   const double cutters_ms = ms_since(t0);
   t0 = Clock::now();
   FractureOptions fo;
@@ -299,9 +329,13 @@ int run_fracture(const FractureArgs& a) {
     const SolidMesh& f = (*fragments)[i];
     FragmentMesh& fm = out[i];
     std::string number = std::to_string(i);
-    fm.name = "fragment_" + std::string(static_cast<size_t>(digits) - std::min(number.size(), size_t(digits)), '0') + number;
+    fm.name =
+        "fragment_" +
+        std::string(static_cast<size_t>(digits) - std::min(number.size(), size_t(digits)), '0') +
+        number;
     fm.positions.resize(f.positions.size());
-    for (size_t k = 0; k < f.positions.size(); ++k) fm.positions[k] = static_cast<float>(f.positions[k]);
+    for (size_t k = 0; k < f.positions.size(); ++k)
+      fm.positions[k] = static_cast<float>(f.positions[k]);
     fm.triangles = f.triangles;
     fm.interior.resize(f.triangle_count());
     for (size_t t = 0; t < f.triangle_count(); ++t) fm.interior[t] = f.is_interior(t) ? 1 : 0;
@@ -317,14 +351,16 @@ int run_fracture(const FractureArgs& a) {
       }
     }
   }
-  if (Result<void> w = write_fragments_glb(a.output, out); !w) return fail_data(a.output, w.error());
+  if (Result<void> w = write_fragments_glb(a.output, out, write_options(inputs)); !w)
+    return fail_data(a.output, w.error());
   const double write_ms = ms_since(t0);
   const double total_ms = ms_since(t_start);
-  const double rel = input_volume != 0 ? std::fabs(volume_sum - input_volume) / std::fabs(input_volume) : 0;
+  const double rel =
+      input_volume != 0 ? std::fabs(volume_sum - input_volume) / std::fabs(input_volume) : 0;
 
   if (a.json) {
     nlohmann::json j = {{"output", a.output},
-                        {"record", rec->name},
+                        {"record", escape_name(rec->name)},
                         {"recipe",
                          {{"planes", recipe->planes.size()},
                           {"cylinders", recipe->cylinders.size()},
@@ -356,21 +392,22 @@ int run_fracture(const FractureArgs& a) {
                                 {"vertices", out[i].positions.size() / 3},
                                 {"offset", out[i].offset}});
     }
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }
   if (!a.quiet) {
     std::ostringstream o;
-    o << "meshbits: " << a.input << ": fracture record '" << rec->name << "' (" << describe_recipe(*recipe) << "): "
-      << out.size() << " fragment" << (out.size() == 1 ? "" : "s") << " -> " << a.output << " in "
-      << format_number(total_ms) << " ms (decode " << format_number(decode_ms) << ", mesh check "
-      << format_number(check_ms) << ", cutters " << format_number(cutters_ms) << ", booleans "
-      << format_number(fracture_ms) << ", write " << format_number(write_ms) << ")\n";
+    o << "meshbits: " << a.input << ": fracture record '" << escape_name(rec->name) << "' ("
+      << describe_recipe(*recipe) << "): " << out.size() << " fragment"
+      << (out.size() == 1 ? "" : "s") << " -> " << a.output << " in " << format_number(total_ms)
+      << " ms (decode " << format_number(decode_ms) << ", mesh check " << format_number(check_ms)
+      << ", cutters " << format_number(cutters_ms) << ", booleans " << format_number(fracture_ms)
+      << ", write " << format_number(write_ms) << ")\n";
     o << "  volume " << std::setprecision(9) << input_volume << ", fragments sum to " << volume_sum
       << " (relative difference " << format_number(rel) << ")\n";
     for (size_t i = 0; i < out.size(); ++i)
       o << "  " << out[i].name << ": volume " << std::setprecision(6) << volumes[i] << " ("
-        << std::setprecision(3) << 100 * volumes[i] / input_volume << "%), " << out[i].triangles.size() / 3
-        << " triangles\n";
+        << std::setprecision(3) << 100 * volumes[i] / input_volume << "%), "
+        << out[i].triangles.size() / 3 << " triangles\n";
     std::cerr << o.str();
   }
   return kExitOk;
@@ -378,7 +415,8 @@ int run_fracture(const FractureArgs& a) {
 
 }  // namespace
 
-std::string describe_fracture_record(const Record& record, const Reservoir& reservoir, ReservoirSettings settings) {
+std::string describe_fracture_record(const Record& record, const Reservoir& reservoir,
+                                     ReservoirSettings settings) {
   if (record.type != static_cast<uint8_t>(RecordType::kFracture)) return {};
   Result<Recipe> r = read_fracture_record(record, fracture_frame(reservoir, settings));
   if (!r) return "cannot be decoded: " + r.error().message;
@@ -386,38 +424,59 @@ std::string describe_fracture_record(const Record& record, const Reservoir& rese
 }
 
 void add_encode_fracture(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("encode-fracture", "Store a fracture recipe (JSON) in a closed mesh's bits");
+  auto* cmd = app.add_subcommand("encode-fracture",
+                                 "Store a fracture recipe (JSON) in a closed mesh's bits");
+  add_input_flags(*cmd);
   auto a = std::make_shared<EncodeArgs>();
   cmd->add_option("FILE", a->input, "Closed mesh (.glb, .gltf, .obj)")->required();
   cmd->add_option("RECIPE", a->recipe, "Fracture recipe (JSON, docs/fracture.md)")->required();
-  cmd->add_option("-o,--output", a->output, "Output mesh (same format; never the input unless --overwrite)")
+  cmd->add_option("-o,--output", a->output,
+                  "Output mesh (same format; never the input unless --overwrite)")
       ->required();
-  cmd->add_option("--name", a->name, "Record name (default: fracture; a record of that name is replaced)");
-  cmd->add_flag("--report", a->report, "Print the bits per element and what the paper's format would need");
+  cmd->add_option("--name", a->name,
+                  "Record name (default: fracture; a record of that name is replaced)");
+  cmd->add_flag("--report", a->report,
+                "Print the bits per element and what the paper's format would need");
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
-  cmd->add_flag("--overwrite", a->overwrite, "Allow -o to name the input file");
+  cmd->add_flag(
+      "--overwrite", a->overwrite,
+      "Allow -o to name the input mesh, and a .gltf's new .bin to replace an existing file");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
-  cmd->footer("Coordinates are quantized in the mesh's frame (its bounding box with the payload bits cleared).\n"
-              "Other records are kept, with the container's settings (default tolerance for a new container).\n"
-              "Exit codes: 2 mesh or recipe error (the message names the JSON path), 3 damaged payload, 4 does not fit.");
+  cmd->footer(
+      "Coordinates are quantized in the mesh's frame (its bounding box with the payload bits "
+      "cleared).\n"
+      "Other records are kept, with the container's settings (default tolerance for a new "
+      "container).\n"
+      "Exit codes: 2 mesh or recipe error (the message names the JSON path), 3 damaged payload, 4 "
+      "does not fit.");
   out.push_back({cmd, [a] { return run_encode(*a); }});
 }
 
 void add_fracture(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("fracture", "Rebuild the fragments of a mesh's fracture record as a GLB");
+  auto* cmd =
+      app.add_subcommand("fracture", "Rebuild the fragments of a mesh's fracture record as a GLB");
+  add_input_flags(*cmd);
   auto a = std::make_shared<FractureArgs>();
-  cmd->add_option("FILE", a->input, "Mesh carrying a fracture record (.glb, .gltf, .obj)")->required();
+  cmd->add_option("FILE", a->input, "Mesh carrying a fracture record (.glb, .gltf, .obj)")
+      ->required();
   cmd->add_option("-o,--output", a->output, "Fragments (.glb): one node per fragment")->required();
-  cmd->add_option("--explode", a->explode,
-                  "Move each fragment D mesh units away from the mesh's centroid (for viewing; default 0)");
-  cmd->add_option("--name", a->name, "Fracture record to use (default: 'fracture', or the only fracture record)");
-  cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores; the output is the same for any)")
+  cmd->add_option(
+      "--explode", a->explode,
+      "Move each fragment D mesh units away from the mesh's centroid (for viewing; default 0)");
+  cmd->add_option("--name", a->name,
+                  "Fracture record to use (default: 'fracture', or the only fracture record)");
+  cmd->add_option("--threads", a->threads,
+                  "Worker threads (0 = all cores; the output is the same for any)")
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--json", a->json, "Print fragments, volumes and times as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on stderr on success");
-  cmd->add_flag("--overwrite", a->overwrite, "Allow -o to name the input file");
-  cmd->footer("Fragments are in the mesh's own coordinates (node transforms of the input are not applied).\n"
-              "Cut faces are a separate primitive with material 'interior'. The GLB is byte-identical on every run.");
+  cmd->add_flag("--overwrite", a->overwrite,
+                "Accepted for compatibility: the input is never replaced");
+  cmd->footer(
+      "Fragments are in the mesh's own coordinates (node transforms of the input are not "
+      "applied).\n"
+      "Cut faces are a separate primitive with material 'interior'. The GLB is byte-identical on "
+      "every run.");
   out.push_back({cmd, [a] { return run_fracture(*a); }});
 }
 

@@ -12,6 +12,7 @@ namespace meshbits::cli {
 // (`settings`: the container's): "2 planes, 0 cylinders, 0 volumes, 1 noise graph, 496 bits", or
 // "cannot be decoded: <why>". Empty for a record of another type. Decodes the record against the
 // mesh's frame (fracture_frame()): O(vertices + record size).
-std::string describe_fracture_record(const Record& record, const Reservoir& reservoir, ReservoirSettings settings);
+std::string describe_fracture_record(const Record& record, const Reservoir& reservoir,
+                                     ReservoirSettings settings);
 
 }  // namespace meshbits::cli

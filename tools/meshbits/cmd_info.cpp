@@ -37,15 +37,20 @@ struct CapacityRow {
 
 const char* format_name(FileFormat f) {
   switch (f) {
-    case FileFormat::kGltf: return "gltf";
-    case FileFormat::kGlb: return "glb";
-    case FileFormat::kObj: return "obj";
+    case FileFormat::kGltf:
+      return "gltf";
+    case FileFormat::kGlb:
+      return "glb";
+    case FileFormat::kObj:
+      return "obj";
   }
   return "?";
 }
 
 nlohmann::json record_json(const Record& r) {
-  nlohmann::json j = {{"name", r.name}, {"type", record_type_name(r.type)}, {"type_id", r.type},
+  nlohmann::json j = {{"name", escape_name(r.name)},
+                      {"type", record_type_name(r.type)},
+                      {"type_id", r.type},
                       {"bytes", r.body.size()}};
   if (r.type == static_cast<uint8_t>(RecordType::kText)) {
     if (auto t = printable_text(r)) j["text"] = *t;
@@ -57,7 +62,7 @@ std::string record_line(size_t i, const Record& r) {
   std::ostringstream o;
   o << "  " << i + 1 << ". " << record_type_name(r.type);
   if (r.type > 4) o << " (type " << int(r.type) << ")";
-  o << " '" << r.name << "', " << format_bytes(r.body.size());
+  o << " '" << escape_name(r.name) << "', " << format_bytes(r.body.size());
   if (r.type == static_cast<uint8_t>(RecordType::kText)) {
     if (auto t = printable_text(r)) {
       std::string s = *t;
@@ -79,7 +84,8 @@ int run_info(const std::string& path, bool json) {
   std::vector<CapacityRow> rows;
   rows.push_back({"default: " + def.describe(st.e_ref), def, true, 0, 0, {}});
   for (int k : {4, 8, 10, 12, 16}) {
-    rows.push_back({"fixed " + std::to_string(k) + " bits", ReservoirSettings::fixed(k), false, 0, 0, {}});
+    rows.push_back(
+        {"fixed " + std::to_string(k) + " bits", ReservoirSettings::fixed(k), false, 0, 0, {}});
   }
   for (CapacityRow& r : rows) {
     const Layout lay = res.layout(r.settings);
@@ -96,7 +102,9 @@ int run_info(const std::string& path, bool json) {
     j["vertices"] = st.vertices;
     j["triangles"] = file->mesh().triangle_count();
     j["groups"] = rows[0].groups;
-    j["coordinates"] = {{"usable", st.usable}, {"zero", st.zeros}, {"denormal", st.denormals},
+    j["coordinates"] = {{"usable", st.usable},
+                        {"zero", st.zeros},
+                        {"denormal", st.denormals},
                         {"nonfinite", st.nonfinite}};
     j["bounding_box"] = {{"min", st.min}, {"max", st.max}, {"diagonal", st.diagonal}};
     j["capacity"] = nlohmann::json::array();
@@ -117,51 +125,59 @@ int run_info(const std::string& path, bool json) {
       j["capacity"].push_back(c);
     }
     if (payload.ok()) {
-      nlohmann::json p = {{"status", "ok"}, {"bits", payload->bits}, {"groups", payload->groups_used},
+      nlohmann::json p = {{"status", "ok"},
+                          {"bits", payload->bits},
+                          {"groups", payload->groups_used},
                           {"settings", payload->container.settings.describe(st.e_ref)}};
       p["records"] = nlohmann::json::array();
       for (const Record& r : payload->container.records) {
         p["records"].push_back(record_json(r));
-        if (auto d = describe_fracture_record(r, res, payload->container.settings); !d.empty()) p["records"].back()["fracture"] = d;
-        if (auto d = ao_record_json(r, res, payload->container.settings); !d.is_null()) p["records"].back()["ao"] = d;
+        if (auto d = describe_fracture_record(r, res, payload->container.settings); !d.empty())
+          p["records"].back()["fracture"] = d;
+        if (auto d = ao_record_json(r, res, payload->container.settings); !d.is_null())
+          p["records"].back()["ao"] = d;
       }
       j["payload"] = p;
     } else if (payload.status() == Status::kNoPayload) {
       j["payload"] = nullptr;
     } else {
-      j["payload"] = {{"status", status_name(payload.status())}, {"message", payload.error().message}};
+      j["payload"] = {{"status", status_name(payload.status())},
+                      {"message", payload.error().message}};
     }
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return kExitOk;
   }
 
   std::ostringstream o;
   o << "file:         " << path << " (" << format_name(file->format()) << ")\n";
-  o << "vertices:     " << st.vertices << " (" << rows[0].groups << " position groups at the default setting), "
-    << file->mesh().triangle_count() << " triangles\n";
-  o << "coordinates:  " << st.usable << " usable, " << st.zeros << " zero, " << st.denormals << " denormal, "
-    << st.nonfinite << " NaN/Inf\n";
-  o << "bounding box: [" << st.min[0] << ", " << st.min[1] << ", " << st.min[2] << "] .. [" << st.max[0] << ", "
-    << st.max[1] << ", " << st.max[2] << "], diagonal " << st.diagonal << "\n";
+  o << "vertices:     " << st.vertices << " (" << rows[0].groups
+    << " position groups at the default setting), " << file->mesh().triangle_count()
+    << " triangles\n";
+  o << "coordinates:  " << st.usable << " usable, " << st.zeros << " zero, " << st.denormals
+    << " denormal, " << st.nonfinite << " NaN/Inf\n";
+  o << "bounding box: [" << st.min[0] << ", " << st.min[1] << ", " << st.min[2] << "] .. ["
+    << st.max[0] << ", " << st.max[1] << ", " << st.max[2] << "], diagonal " << st.diagonal << "\n";
   o << "capacity:\n";
-  o << "  " << std::left << std::setw(38) << "setting" << std::right << std::setw(11) << "bits" << std::setw(12)
-    << "payload" << "  max displacement (x, y, z)\n";
+  o << "  " << std::left << std::setw(38) << "setting" << std::right << std::setw(11) << "bits"
+    << std::setw(12) << "payload"
+    << "  max displacement (x, y, z)\n";
   for (const CapacityRow& r : rows) {
     std::ostringstream d;
-    d << std::setprecision(3) << r.bound.axis[0] << ", " << r.bound.axis[1] << ", " << r.bound.axis[2];
-    o << "  " << std::left << std::setw(38) << r.label << std::right << std::setw(11) << r.bits << std::setw(12)
-      << format_bytes(max_body_bytes(r.bits)) << "  " << d.str() << "\n";
+    d << std::setprecision(3) << r.bound.axis[0] << ", " << r.bound.axis[1] << ", "
+      << r.bound.axis[2];
+    o << "  " << std::left << std::setw(38) << r.label << std::right << std::setw(11) << r.bits
+      << std::setw(12) << format_bytes(max_body_bytes(r.bits)) << "  " << d.str() << "\n";
   }
   if (payload.ok()) {
     const Container& c = payload->container;
-    o << "payload:      " << c.records.size() << " record" << (c.records.size() == 1 ? "" : "s") << ", "
-      << payload->bits << " bits in " << payload->groups_used << " groups, " << c.settings.describe(st.e_ref)
-      << "\n";
+    o << "payload:      " << c.records.size() << " record" << (c.records.size() == 1 ? "" : "s")
+      << ", " << payload->bits << " bits in " << payload->groups_used << " groups, "
+      << c.settings.describe(st.e_ref) << "\n";
     for (size_t i = 0; i < c.records.size(); ++i) {
       const std::string fracture = describe_fracture_record(c.records[i], res, c.settings);
       const std::string ao = describe_ao_record(c.records[i], res, c.settings);
-      o << record_line(i, c.records[i]) << (fracture.empty() ? "" : ": " + fracture) << (ao.empty() ? "" : ": " + ao)
-        << "\n";
+      o << record_line(i, c.records[i]) << (fracture.empty() ? "" : ": " + fracture)
+        << (ao.empty() ? "" : ": " + ao) << "\n";
     }
   } else if (payload.status() == Status::kNoPayload) {
     o << "payload:      none\n";
@@ -175,13 +191,17 @@ int run_info(const std::string& path, bool json) {
 }  // namespace
 
 void add_info(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("info", "Show vertices, usable coordinates, capacity and any payload of a mesh");
+  auto* cmd = app.add_subcommand(
+      "info", "Show vertices, usable coordinates, capacity and any payload of a mesh");
+  add_input_flags(*cmd);
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   cmd->add_option("FILE", *path, "Mesh file (.glb, .gltf, .obj)")->required();
   cmd->add_flag("--json", *json, "Print the report as JSON on stdout");
-  cmd->footer("Capacity is listed at the default tolerance and at fixed 4, 8, 10, 12 and 16 bits per coordinate;\n"
-              "'payload' is the largest body one unnamed record could have at that setting.");
+  cmd->footer(
+      "Capacity is listed at the default tolerance and at fixed 4, 8, 10, 12 and 16 bits per "
+      "coordinate;\n"
+      "'payload' is the largest body one unnamed record could have at that setting.");
   out.push_back({cmd, [=] { return run_info(*path, *json); }});
 }
 

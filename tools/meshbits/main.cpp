@@ -9,11 +9,15 @@
 
 int main(int argc, char** argv) {
   using namespace meshbits::cli;
-  CLI::App app{"meshbits: hide data in the low mantissa bits of a mesh's vertex positions", "meshbits"};
+  install_cleanup_handlers();
+  CLI::App app{"meshbits: hide data in the low mantissa bits of a mesh's vertex positions",
+               "meshbits"};
   app.set_version_flag("--version", std::string("meshbits ") + MESHBITS_VERSION);
   app.require_subcommand(1);
-  app.footer("Exit codes: 0 ok, 1 usage, 2 I/O or parse error, 3 no or corrupt payload, 4 payload does not fit.\n"
-             "Run 'meshbits COMMAND --help' for a command's options. Docs: docs/cli.md, docs/format.md.");
+  app.footer(
+      "Exit codes: 0 ok, 1 usage, 2 I/O or parse error, 3 no or corrupt payload, 4 payload does "
+      "not fit.\n"
+      "Run 'meshbits COMMAND --help' for a command's options. Docs: docs/cli.md, docs/format.md.");
   Commands commands;
   add_info(app, commands);
   add_embed(app, commands);

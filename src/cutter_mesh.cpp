@@ -41,6 +41,11 @@ Result<SolidMesh> finish(SolidMesh m, const char* what) {
 
 Error invalid(const std::string& message) { return Error{Status::kInvalidArgument, message}; }
 
+Error too_many(const char* what, uint64_t triangles, uint64_t max, const char* detail) {
+  return invalid(std::string(what) + ": it would have " + std::to_string(triangles) + " triangles" +
+                 detail + ", more than the allowed " + std::to_string(max) + " triangles");
+}
+
 }  // namespace
 
 Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds) {
@@ -55,6 +60,9 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   const double nlen = norm(n);
   if (!(nlen > 0)) return invalid("plane cutter: the four corners do not span a quadrilateral (zero normal)");
   n = mul(n, 1 / nlen);
+  const uint64_t sheet_triangles = 2 * uint64_t{q} * q;
+  if (plane.max_triangles && sheet_triangles > plane.max_triangles)
+    return too_many("plane cutter", sheet_triangles, plane.max_triangles, " in its sheet");
 
   const uint32_t side = q + 1;
   auto bilinear = [&](uint32_t i, uint32_t j) {
@@ -147,6 +155,12 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   }
   const uint32_t rows =
       walls_touch ? static_cast<uint32_t>(std::clamp(std::ceil(tallest / std::max(cell, 1e-300)), 1.0, 4.0 * q)) : 1;
+  const uint64_t total = m.triangle_count() + 2 * uint64_t{border.size()} * rows;
+  if (plane.max_triangles && total > plane.max_triangles)
+    return too_many(
+        "plane cutter", total, plane.max_triangles,
+        (" with " + std::to_string(rows) + " rows of walls where the sheet does not cover the mesh")
+            .c_str());
   // column[k][r]: wall vertex r (0 = sheet, rows = cap) below border point k.
   std::vector<uint32_t> column(border.size() * (rows + 1));
   for (size_t k = 0; k < border.size(); ++k) {
@@ -287,6 +301,11 @@ Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol) {
       }
   if (inside == 0)
     return invalid("volumetric cutter: the cutter is empty (no sample of the field is above the threshold)");
+  if (vol.max_triangles) {
+    const uint64_t count = marching_cubes_triangle_count(grid, vol.threshold);
+    if (count > vol.max_triangles)
+      return too_many("volumetric cutter", count, vol.max_triangles, " in its surface");
+  }
   SolidMesh m = marching_cubes(grid, vol.threshold);
   const double cx = std::cos(vol.euler[0]), sx = std::sin(vol.euler[0]);
   const double cy = std::cos(vol.euler[1]), sy = std::sin(vol.euler[1]);

@@ -51,8 +51,10 @@ uint32_t plane_refinement(const PlaneCutter& plane, double target_cell, uint32_t
   return want >= cap ? cap : static_cast<uint32_t>(want);
 }
 
-Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, const Box3& mesh_box, uint32_t refine) {
+Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, const Box3& mesh_box,
+                              uint32_t refine, uint64_t max_triangles) {
   PlaneCutterParams p;
+  p.max_triangles = max_triangles;
   for (size_t k = 0; k < 4; ++k) p.corners[k] = to_double(plane.corners[k]);
   const uint32_t q = plane.quality;
   p.quality = q * refine;
@@ -106,7 +108,8 @@ Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl
   return make_cylinder_cutter(p);
 }
 
-Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol) {
+Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
+                               uint64_t max_triangles) {
   const uint32_t q = vol.quality;
   const double spacing = 2.0 / (q - 1);
   // Sample the field on the builder's grid (-1 + spacing * i, x fastest) in parallel first; the
@@ -127,6 +130,7 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol) {
   else
     for (size_t k = 0; k < q; ++k) slab(k);
   VolumeCutterParams p;
+  p.max_triangles = max_triangles;
   p.quality = q;
   p.threshold = vol.threshold;
   p.position = to_double(vol.position);
@@ -213,9 +217,23 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
   if (Result<void> v = validate_recipe(recipe, &fbox); !v) return v.error();
   const double target = options.tessellation.plane_cell > 0 ? options.tessellation.plane_cell
                                                               : kPlaneCellEdges * typical_edge_length(mesh);
+  // The recipe's estimate is within kMaxRecipeTriangles (validate_recipe); what the estimate cannot
+  // know (a refined plane grid, taller walls, a volume's surface) is counted by the builders
+  // against what is left of the limit, before they allocate it.
+  const RecipeCost cost = estimate_recipe_cost(recipe);
+  uint64_t built = 0;
+  const std::string limit_text =
+      " (the limit kMaxRecipeTriangles = " + std::to_string(kMaxRecipeTriangles) +
+      " counts the triangles of all cutters of a recipe; lower the quality)";
+  auto left = [&]() { return kMaxRecipeTriangles - built; };
   RecipeCutters out;
   auto add = [&](std::string element, Result<SolidMesh> solid, uint32_t cells) -> Result<void> {
-    if (!solid) return prefixed(element, solid.error());
+    if (!solid) {
+      Error e = prefixed(element, solid.error());
+      if (e.message.find("more than the allowed") != std::string::npos) e.message += limit_text;
+      return e;
+    }
+    built += solid->triangle_count();
     const Result<void> ok = options.full_check ? check_solid(*solid, element) : check_closed(*solid, element);
     if (!ok) return ok.error();
     const Box3 cb = bounds(*solid);
@@ -231,15 +249,26 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
   for (size_t i = 0; i < recipe.planes.size(); ++i) {
     const PlaneCutter& p = recipe.planes[i];
     const uint32_t f = plane_refinement(p, target, options.tessellation.max_plane_cells);
-    if (auto r = add(element_name("planes", i), build_plane(recipe, p, box, f), p.quality * f); !r) return r.error();
+    if (auto r = add(element_name("planes", i),
+                     build_plane(recipe, p, box, f, std::max<uint64_t>(left(), 1)), p.quality * f);
+        !r)
+      return r.error();
   }
   for (size_t i = 0; i < recipe.cylinders.size(); ++i) {
     const CylinderCutter& c = recipe.cylinders[i];
+    if (const uint64_t n = cost.cutters[recipe.planes.size() + i].triangles; n > left())
+      return Error{Status::kInvalidArgument,
+                   element_name("cylinders", i) + ": cylinder cutter: it would have " +
+                       std::to_string(n) + " triangles, more than the allowed " +
+                       std::to_string(left()) + " triangles" + limit_text};
     if (auto r = add(element_name("cylinders", i), build_cylinder(recipe, c), c.quality); !r) return r.error();
   }
   for (size_t i = 0; i < recipe.volumes.size(); ++i) {
     const VolumeCutter& v = recipe.volumes[i];
-    if (auto r = add(element_name("volumes", i), build_volume(recipe, v), v.quality); !r) return r.error();
+    if (auto r = add(element_name("volumes", i),
+                     build_volume(recipe, v, std::max<uint64_t>(left(), 1)), v.quality);
+        !r)
+      return r.error();
   }
   return out;
 }

@@ -129,6 +129,32 @@ struct Builder {
 
 }  // namespace
 
+uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold) {
+  assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
+  if (grid.nx == 0 || grid.ny == 0 || grid.nz == 0) return 0;
+  const Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2,
+                  {},   {}};
+  uint64_t n = 0;
+  // The loops of Builder::run() and cell_tet(): a tetrahedron with 1 or 3 corners inside gives one
+  // triangle, with 2 inside two.
+  for (int64_t k = -1; k < int64_t{grid.nz}; ++k)
+    for (int64_t j = -1; j < int64_t{grid.ny}; ++j)
+      for (int64_t i = -1; i < int64_t{grid.nx}; ++i) {
+        bool in[8];
+        int count = 0;
+        for (int c = 0; c < 8; ++c) {
+          in[c] = b.inside(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
+          count += in[c];
+        }
+        if (count == 0 || count == 8) continue;
+        for (const auto& tet : kTets) {
+          const int ni = in[tet[0]] + in[tet[1]] + in[tet[2]] + in[tet[3]];
+          n += ni == 2 ? 2 : (ni == 1 || ni == 3) ? 1 : 0;
+        }
+      }
+  return n;
+}
+
 SolidMesh marching_cubes(const ScalarGrid& grid, double threshold) {
   assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
   Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, {}, {}};

@@ -318,6 +318,37 @@ double noise_cost(const NoiseGraph& graph) {
   return cost.empty() ? 0.0 : cost.back();
 }
 
+double noise_operations(const NoiseGraph& graph) {
+  std::vector<double> ops(graph.nodes.size(), 0.0);
+  constexpr double kCap = 1e300;
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    const NoiseNode& n = graph.nodes[i];
+    const int arity = noise_op_arity(n.op);
+    const double a = arity >= 1 && n.a < i ? ops[n.a] : 0.0,
+                 b = arity >= 2 && n.b < i ? ops[n.b] : 0.0;
+    double c = 1;
+    switch (n.op) {
+      case NoiseOp::kWorleyF1:
+      case NoiseOp::kWorleyF2F1:
+        c = 4;
+        break;
+      case NoiseOp::kFbm:
+      case NoiseOp::kRidged:
+      case NoiseOp::kBillow:
+        c = 1 + static_cast<double>(std::min<uint32_t>(n.octaves, 16)) * a;
+        break;
+      case NoiseOp::kWarp:
+        c = 1 + a + 3.0 * b;
+        break;
+      default:
+        c = 1 + a + b;
+        break;
+    }
+    ops[i] = std::min(c, kCap);
+  }
+  return ops.empty() ? 0.0 : ops.back();
+}
+
 std::optional<NoiseIssue> find_noise_issue(const NoiseGraph& graph) {
   auto issue = [](size_t node, std::string field, std::string what) {
     return std::optional<NoiseIssue>(NoiseIssue{node, std::move(field), std::move(what)});
@@ -400,6 +431,13 @@ std::optional<NoiseIssue> find_noise_issue(const NoiseGraph& graph) {
   if (cost > kMaxNoiseCost)
     return issue(SIZE_MAX, "", "evaluation costs " + fmt(cost) + " source samples per point, more than the limit of " +
                                    fmt(kMaxNoiseCost) + " (use fewer octaves or less nesting)");
+  const double ops = noise_operations(graph);
+  if (ops > kMaxNoiseOperations)
+    return issue(
+        SIZE_MAX, "",
+        "evaluation takes " + fmt(ops) + " node evaluations per point, more than the limit " +
+            "kMaxNoiseOperations = " + std::to_string(static_cast<uint64_t>(kMaxNoiseOperations)) +
+            " (a node shared by many inputs counts once per use: share less)");
   return std::nullopt;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 
@@ -82,6 +83,113 @@ Result<void> check_noise_ref(const std::string& path, int32_t noise, float stren
 }
 
 double len3(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+
+// a + b, saturating (an estimate never wraps around).
+uint64_t sat_add(uint64_t a, uint64_t b) { return a > UINT64_MAX - b ? UINT64_MAX : a + b; }
+
+double graph_operations(const Recipe& recipe, int32_t noise) {
+  if (noise < 0 || static_cast<size_t>(noise) >= recipe.noises.size()) return 0;
+  return noise_operations(recipe.noises[static_cast<size_t>(noise)]);
+}
+
+// Triangles of make_plane_cutter() for a sheet of q cells per side that covers the mesh (one row
+// of walls, a fan back cap).
+uint64_t plane_triangles(uint64_t q) { return 2 * q * q + 12 * q; }
+
+// make_cylinder_cutter()'s ring counts (src/cutter_mesh.cpp), the same double arithmetic.
+CutterCost cylinder_cost(const Recipe& recipe, const CylinderCutter& cy) {
+  const double r0 = cy.radii[0], r1 = cy.radii[1];
+  const uint64_t S = cy.quality;
+  const auto& c = cy.centers;
+  const double L = len3(double{c[1][0]} - double{c[0][0]}, double{c[1][1]} - double{c[0][1]},
+                        double{c[1][2]} - double{c[0][2]});
+  const double cell = 2 * 3.14159265358979323846 * (r0 + r1) / 2 / static_cast<double>(S);
+  auto ring_count = [&](double length) {
+    const double n = std::ceil(length / cell);
+    return static_cast<uint64_t>(n >= 1.0 && n <= 65536.0 ? n
+                                 : n > 65536.0            ? 65536.0
+                                                          : 1.0);  // NaN -> 1
+  };
+  const uint64_t rings = ring_count(L);
+  const uint64_t apex0 = r0 == 0 ? 1 : 0, apex1 = r1 == 0 ? 1 : 0;
+  CutterCost cost;
+  cost.triangles = 2 * S * rings - S * (apex0 + apex1);
+  for (const double r : {r0, r1})
+    if (r != 0) cost.triangles += S * (2 * ring_count(r) - 1);
+  if (cy.noise >= 0) {
+    cost.noise_samples = S * (rings + 1 - apex0 - apex1);
+    cost.noise_operations =
+        static_cast<double>(cost.noise_samples) * graph_operations(recipe, cy.noise);
+  }
+  return cost;
+}
+
+}  // namespace
+
+RecipeCost estimate_recipe_cost(const Recipe& recipe) {
+  RecipeCost out;
+  auto add = [&](std::string element, CutterCost c) {
+    out.triangles = sat_add(out.triangles, c.triangles);
+    out.noise_operations = std::min(out.noise_operations + c.noise_operations, 1e300);
+    out.cutters.push_back(c);
+    out.elements.push_back(std::move(element));
+  };
+  for (size_t i = 0; i < recipe.planes.size(); ++i) {
+    const PlaneCutter& p = recipe.planes[i];
+    CutterCost c;
+    c.triangles = plane_triangles(p.quality);
+    if (p.noise >= 0) {
+      c.noise_samples = (uint64_t{p.quality} + 1) * (uint64_t{p.quality} + 1);
+      c.noise_operations = static_cast<double>(c.noise_samples) * graph_operations(recipe, p.noise);
+    }
+    add(idx("planes", i), c);
+  }
+  for (size_t i = 0; i < recipe.cylinders.size(); ++i)
+    add(idx("cylinders", i), cylinder_cost(recipe, recipe.cylinders[i]));
+  for (size_t i = 0; i < recipe.volumes.size(); ++i) {
+    const VolumeCutter& v = recipe.volumes[i];
+    CutterCost c;
+    c.noise_samples = uint64_t{v.quality} * v.quality * v.quality;
+    c.noise_operations = static_cast<double>(c.noise_samples) * graph_operations(recipe, v.noise);
+    add(idx("volumes", i), c);
+  }
+  return out;
+}
+
+namespace {
+
+// The work-limit part of validate_recipe(); the recipe's ranges and indices are already checked.
+Result<void> check_recipe_cost(const Recipe& recipe) {
+  const RecipeCost cost = estimate_recipe_cost(recipe);
+  auto costliest = [&](auto key) {
+    size_t best = 0;
+    for (size_t i = 1; i < cost.cutters.size(); ++i)
+      if (key(cost.cutters[i]) > key(cost.cutters[best])) best = i;
+    return best;
+  };
+  if (cost.triangles > kMaxRecipeTriangles) {
+    const size_t i =
+        costliest([](const CutterCost& c) { return static_cast<double>(c.triangles); });
+    return invalid(cost.elements[i],
+                   "the recipe's cutters would have " + std::to_string(cost.triangles) +
+                       " triangles (this one " + std::to_string(cost.cutters[i].triangles) +
+                       "), more than the limit kMaxRecipeTriangles = " +
+                       std::to_string(kMaxRecipeTriangles) + " (lower its quality)");
+  }
+  if (cost.noise_operations > static_cast<double>(kMaxRecipeNoiseOperations)) {
+    const size_t i = costliest([](const CutterCost& c) { return c.noise_operations; });
+    const CutterCost& c = cost.cutters[i];
+    const double per_sample =
+        c.noise_samples ? c.noise_operations / static_cast<double>(c.noise_samples) : 0;
+    return invalid(cost.elements[i],
+                   "the recipe's noise needs " + fmt(cost.noise_operations) +
+                       " operations (this one " + std::to_string(c.noise_samples) + " samples x " +
+                       fmt(per_sample) + " operations), more than the limit " +
+                       "kMaxRecipeNoiseOperations = " + std::to_string(kMaxRecipeNoiseOperations) +
+                       " (lower its quality, or use fewer octaves or a simpler noise)");
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -181,7 +289,7 @@ Result<void> validate_recipe(const Recipe& recipe, const BoundingBox* bbox) {
                        fmt(v.rotation[k]) + " is out of range [-360, 360] degrees");
     if (auto r = outside(path, cutter_bounds(v)); !r) return r;
   }
-  return {};
+  return check_recipe_cost(recipe);
 }
 
 CylinderFrame cylinder_frame(const CylinderCutter& cylinder) {

@@ -7,9 +7,11 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "meshbits/recipe.hpp"
@@ -465,9 +467,91 @@ ojson write_node(const NoiseGraph& g, size_t i, bool root) {
   return j;
 }
 
+// Length of the UTF-8 sequence at text[i] (RFC 3629 table 3: shortest form, no surrogates, at most
+// U+10FFFF), 0 if it is not a valid one. Reads only inside `text`.
+size_t utf8_length(std::string_view text, size_t i) {
+  const auto at = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = at(i);
+  if (c < 0x80) return 1;
+  size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;  // range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;  // overlong
+    if (c == 0xED) hi = 0x9F;  // surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;  // overlong
+    if (c == 0xF4) hi = 0x8F;  // above U+10FFFF
+  } else {
+    return 0;  // a continuation byte, an overlong lead (C0, C1) or F5..FF
+  }
+  if (text.size() - i < n) return 0;
+  if (at(i + 1) < lo || at(i + 1) > hi) return 0;
+  for (size_t k = 2; k < n; ++k)
+    if (at(i + k) < 0x80 || at(i + k) > 0xBF) return 0;
+  return n;
+}
+
+// What nlohmann::json does not refuse by itself: a NUL byte (its lexer reads one as the end of the
+// input, silently dropping the rest), invalid UTF-8 outside strings' validation, and unbounded
+// nesting. One pass, no allocation; strings are tracked so brackets inside them do not count.
+std::optional<Error> check_recipe_text(std::string_view text, const std::string& source) {
+  size_t line = 1, line_start = 0, depth = 0;
+  bool in_string = false, escaped = false;
+  auto error = [&](size_t at, const std::string& what) {
+    return Error{Status::kParseError, source + ": line " + std::to_string(line) + ", column " +
+                                          std::to_string(at - line_start + 1) + " (byte " +
+                                          std::to_string(at) + "): " + what};
+  };
+  for (size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (c == '\0')
+      return error(i, "a NUL byte (a recipe is UTF-8 JSON text and cannot hold one; remove it)");
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      const size_t n = utf8_length(text, i);
+      if (n == 0) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X",
+                      static_cast<unsigned>(static_cast<unsigned char>(c)));
+        return error(i, std::string("invalid UTF-8 (byte ") + hex + "; save the recipe as UTF-8)");
+      }
+      i += n;
+      escaped = false;
+      continue;
+    }
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxRecipeJsonDepth)
+        return error(i, "arrays and objects nested deeper than the limit of " +
+                            std::to_string(kMaxRecipeJsonDepth) +
+                            " (kMaxRecipeJsonDepth; a recipe needs at most about 260)");
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+    ++i;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Result<Recipe> parse_recipe_json(std::string_view text, const RecipeJsonOptions& options) {
+  if (std::optional<Error> bad = check_recipe_text(text, options.source)) return *bad;
   json root;
   try {
     root = json::parse(text.begin(), text.end());

@@ -167,7 +167,118 @@ TEST(FractureRecord, SettingsChangeIsRefusedAndOtherTypesAreNotDecoded) {
   EXPECT_NE(bad.error().message.find("fracture record 'cut'"), std::string::npos);
 }
 
+// An edit that moves the max-x vertex by 5% and keeps every slot bit: the payload still verifies,
+// but the frame moved, so the fracture record reports it instead of cutting at shifted places.
+TEST(FractureRecord, MovingTheMaxXVertexIsReportedAsAChangedFrame) {
+  auto file = MeshFile::load(fs::path(MESHBITS_DATA_DIR) / "meshes" / "sphere.obj");
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  const std::span<float> xyz = file->positions();
+  const Reservoir res(xyz);
+  const ReservoirSettings s = res.default_settings();
+  Recipe r;
+  r.planes.push_back(flat_plane(0.1f));
+  auto rec = make_fracture_record(r, fracture_frame(res, s));
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_TRUE(fracture_record_has_frame_check(rec->body));
+  ASSERT_TRUE(embed_records(xyz, {*rec}).ok());
+  auto decode_from = [](std::span<const float> positions) -> Result<Recipe> {
+    const Reservoir encoded(positions);
+    auto payload = read_payload(encoded);
+    if (!payload) return payload.error();
+    const Record* stored = payload->container.find("fracture");
+    if (!stored) return Error{Status::kNotFound, "no fracture record"};
+    return read_fracture_record(*stored, fracture_frame(encoded, payload->container.settings));
+  };
+  ASSERT_TRUE(decode_from(xyz).ok()) << "unmodified: decodes";
+
+  // Every vertex at the largest x moves 5% outwards; its slot bits (the payload's) are kept.
+  float max_x = -1e30f;
+  for (size_t v = 0; v < xyz.size(); v += 3) max_x = std::max(max_x, xyz[v]);
+  ASSERT_GT(max_x, 0);
+  const Reservoir before_edit(xyz);
+  const auto payload_before = read_payload(before_edit);
+  ASSERT_TRUE(payload_before.ok());
+  const WidthTable widths =
+      width_table(payload_before->container.settings, before_edit.stats().e_ref);
+  std::vector<float> edited(xyz.begin(), xyz.end());
+  size_t moved = 0;
+  for (size_t v = 0; v < edited.size(); v += 3) {
+    if (edited[v] != max_x) continue;
+    // Same exponent (1.0 -> 1.05 for the unit sphere), so the same slot width and the same e_ref.
+    const uint32_t k = widths[(std::bit_cast<uint32_t>(max_x) >> 23) & 0xFF];
+    ASSERT_EQ(std::bit_cast<uint32_t>(max_x) >> 23, std::bit_cast<uint32_t>(max_x * 1.05f) >> 23);
+    const uint32_t mask = (1u << k) - 1;
+    const uint32_t old_bits = std::bit_cast<uint32_t>(edited[v]);
+    const uint32_t new_bits = (std::bit_cast<uint32_t>(max_x * 1.05f) & ~mask) | (old_bits & mask);
+    edited[v] = std::bit_cast<float>(new_bits);
+    ++moved;
+  }
+  ASSERT_GT(moved, 0u);
+  const auto payload_after = read_payload(Reservoir(edited));
+  ASSERT_TRUE(payload_after.ok()) << "the edit touched no payload bit: "
+                                  << payload_after.error().message;
+  EXPECT_EQ(payload_after->container.find("fracture")->body, rec->body);
+  const auto moved_decode = decode_from(edited);
+  ASSERT_FALSE(moved_decode.ok());
+  EXPECT_EQ(moved_decode.status(), Status::kInvalidMesh);
+  EXPECT_NE(moved_decode.error().message.find("frame"), std::string::npos)
+      << moved_decode.error().message;
+  EXPECT_NE(moved_decode.error().message.find("re-encode the fracture"), std::string::npos)
+      << moved_decode.error().message;
+}
+
 // --- cutters -----------------------------------------------------------------------------------
+
+TEST(RecipeCutters, TriangleEstimateIsExactForCylindersAndForPlanesThatCoverTheMesh) {
+  const SolidMesh sphere = solid_from_mesh(gen::sphere(48, 24));
+  const Recipe r = parse_ok(R"({"noises": [{"type": "perlin"}],
+    "planes": [{"corners": [[-1.6,0.1,-1.6],[1.6,0.1,-1.6],[1.6,0.1,1.6],[-1.6,0.1,1.6]], "quality": 12}],
+    "cylinders": [{"centers": [[0.1,-1.5,0],[-0.1,1.5,0]], "radii": 0.35, "quality": 48},
+                  {"centers": [[0,-1.5,0.2],[0,1.5,0.1]], "radii": [0.3, 0.1], "quality": 24, "noise": 0, "strength": 0.05},
+                  {"centers": [[0.2,-1.5,0],[0,1.5,0]], "radii": [0, 0.4], "quality": 20}]})");
+  RecipeCutterOptions o;
+  o.tessellation.plane_cell = 1e9;  // no refinement: the recipe's own grid
+  auto c = make_recipe_cutters(r, sphere, o);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const RecipeCost cost = estimate_recipe_cost(r);
+  ASSERT_EQ(cost.cutters.size(), c->solids.size());
+  for (size_t i = 0; i < c->solids.size(); ++i)
+    EXPECT_EQ(cost.cutters[i].triangles, c->solids[i].triangle_count()) << c->elements[i];
+  EXPECT_EQ(cost.triangles, c->triangle_count());
+}
+
+TEST(RecipeCutters, OverTheWorkLimitsIsRefusedBeforeAnyCutterIsBuilt) {
+  const SolidMesh sphere = solid_from_mesh(gen::sphere(48, 24));
+  {  // the issue's cylinder: 93 s and 6.2 GB when it was built
+    const Recipe r = parse_ok(
+        R"({"cylinders": [{"centers": [[0,-1.5,0],[0,1.5,0]], "radii": 0.3, "quality": 64}]})");
+    Recipe big = r;
+    big.cylinders[0].quality = 4096;
+    auto c = make_recipe_cutters(big, sphere);
+    ASSERT_FALSE(c.ok());
+    EXPECT_EQ(c.status(), Status::kInvalidArgument);
+    EXPECT_EQ(c.error().message.rfind("cylinders[0]: ", 0), 0u) << c.error().message;
+    EXPECT_NE(c.error().message.find("kMaxRecipeTriangles = 4194304"), std::string::npos)
+        << c.error().message;
+  }
+  {  // a plane within the estimate whose refined grid is not: refused by the builder, before its
+     // sheet
+    Recipe r;
+    r.planes.push_back(flat_plane(0.1f, 1.6f, 1024));
+    ASSERT_TRUE(validate_recipe(r).ok()) << "2,109,440 triangles at the recipe's grid";
+    RecipeCutterOptions o;
+    o.tessellation.plane_cell = 1e-6;
+    o.tessellation.max_plane_cells = 2048;
+    auto c = make_recipe_cutters(r, sphere, o);
+    ASSERT_FALSE(c.ok());
+    EXPECT_EQ(c.status(), Status::kInvalidArgument);
+    EXPECT_EQ(
+        c.error().message.rfind("planes[0]: plane cutter: it would have 8388608 triangles", 0), 0u)
+        << c.error().message;
+    EXPECT_NE(c.error().message.find("kMaxRecipeTriangles = 4194304"), std::string::npos)
+        << c.error().message;
+  }
+}
 
 TEST(RecipeCutters, AreSealedSolidsInRecordOrder) {
   const Recipe r = parse_ok(R"({

@@ -222,7 +222,65 @@ TEST(MarchingCubes, NoSampleInsideGivesEmptyMesh) {
   EXPECT_EQ(marching_cubes(sample(5, [](double, double, double) { return -1.0; }), 0).triangle_count(), 0u);
 }
 
+TEST(MarchingCubes, TriangleCountQueryEqualsTheBuiltSurface) {
+  const std::vector<ScalarGrid> grids = {
+      sample(40,
+             [](double x, double y, double z) { return 0.8 - std::sqrt(x * x + y * y + z * z); }),
+      sample(9, [](double, double, double) { return 1.0; }),
+      sample(24,
+             [](double x, double y, double z) {
+               return std::round(4 * std::sin(7 * x) * std::cos(5 * y) * std::sin(6 * z + x)) / 4;
+             }),
+      sample(5, [](double, double, double) { return -1.0; })};
+  for (const ScalarGrid& g : grids)
+    EXPECT_EQ(marching_cubes_triangle_count(g, 0), marching_cubes(g, 0).triangle_count());
+}
+
 // --- cutters ------------------------------------------------------------------------------------
+
+TEST(Cutters, TriangleBudgetIsCheckedBeforeTheCutterIsBuilt) {
+  Box3 box;
+  box.extend({-1, -1, -1});
+  box.extend({1, 1, 1});
+  PlaneCutterParams p;
+  p.corners = {Vec3d{-2, -2, 0.25}, Vec3d{2, -2, 0.25}, Vec3d{2, 2, 0.25}, Vec3d{-2, 2, 0.25}};
+  p.quality = 8;
+  const auto full = make_plane_cutter(p, box);
+  ASSERT_TRUE(full.ok());
+  p.max_triangles = full->triangle_count();
+  EXPECT_TRUE(make_plane_cutter(p, box).ok()) << "exactly the budget";
+  p.max_triangles = full->triangle_count() - 1;
+  auto over = make_plane_cutter(p, box);
+  ASSERT_FALSE(over.ok());
+  EXPECT_EQ(over.status(), Status::kInvalidArgument);
+  EXPECT_NE(over.error().message.find("more than the allowed " + std::to_string(p.max_triangles)),
+            std::string::npos)
+      << over.error().message;
+  // A sheet smaller than the mesh gets tall walls (up to 4 x quality rows): counted before they are
+  // built.
+  p.corners = {Vec3d{-0.5, -0.5, 0.25}, Vec3d{0.5, -0.5, 0.25}, Vec3d{0.5, 0.5, 0.25},
+               Vec3d{-0.5, 0.5, 0.25}};
+  p.max_triangles = 2 * 8 * 8 + 12 * 8;  // what a sheet with one row of walls has
+  auto walls = make_plane_cutter(p, box);
+  ASSERT_FALSE(walls.ok());
+  EXPECT_NE(walls.error().message.find("rows of walls"), std::string::npos)
+      << walls.error().message;
+
+  VolumeCutterParams v;
+  v.quality = 24;
+  v.field = [](double x, double y, double z) { return 0.8 - std::sqrt(x * x + y * y + z * z); };
+  const auto sphere = make_volume_cutter(v);
+  ASSERT_TRUE(sphere.ok());
+  v.max_triangles = sphere->triangle_count();
+  EXPECT_TRUE(make_volume_cutter(v).ok());
+  v.max_triangles = sphere->triangle_count() - 1;
+  auto big = make_volume_cutter(v);
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.error().message.find("volumetric cutter: it would have " +
+                                     std::to_string(sphere->triangle_count())),
+            std::string::npos)
+      << big.error().message;
+}
 
 TEST(Cutters, PlaneSlabIsClosedAndExtendsBehindTheMeshBox) {
   Box3 box;

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string_view>
 
 #include "meshbits/recipe.hpp"
 #include "recipe_examples.hpp"
@@ -170,11 +173,156 @@ TEST(RecipeJson, HugeNodeTree_IsRejectedNotRecursedForever) {
   expect_error(s, Status::kInvalidArgument, {"more than 256 nodes"});
 }
 
+TEST(RecipeJson, NulByte_IsAParseErrorSayingWhere) {
+  using namespace std::string_literals;
+  // nlohmann::json reads a NUL as the end of the input: everything after it used to be ignored.
+  expect_error("{\"planes\": []}\0, \"cylinders\": [{\"quality\": 3}]}"s, Status::kParseError,
+               {"line 1, column 15 (byte 14)", "NUL byte"});
+  expect_error("{\"mesh\": \"a.obj\0\"}"s, Status::kParseError, {"line 1, column 16", "NUL byte"});
+  expect_error("{\n  \"planes\": []\n}\n\0"s, Status::kParseError,
+               {"line 4, column 1", "NUL byte"});
+}
+
+TEST(RecipeJson, InvalidUtf8_IsAParseErrorSayingWhere) {
+  for (const char* bad :
+       {"\xC3\x28", "\xC0\xAF", "\xED\xA0\x80", "\xF4\x90\x80\x80", "\xE2\x82", "\x80", "\xFF"}) {
+    expect_error(std::string(R"({"comment": "ab)") + bad + R"("})", Status::kParseError,
+                 {"line 1, column 16 (byte 15)", "invalid UTF-8"});
+  }
+  // Valid UTF-8 of every length is fine.
+  EXPECT_TRUE(
+      parse_recipe_json("{\"comment\": \"gr\xC3\xB6\xC3\x9F\xE2\x9C\x93 \xF0\x9F\x98\x80\"}").ok());
+  EXPECT_TRUE(parse_recipe_json("\xEF\xBB\xBF{}").ok()) << "a UTF-8 byte order mark";
+}
+
+TEST(RecipeJson, NestingDeeperThanTheLimit_IsAParseErrorSayingWhere) {
+  auto nested = [](size_t depth) {
+    std::string s = R"({"comment": )";
+    for (size_t i = 1; i < depth; ++i) s += "[";
+    s += "0";
+    for (size_t i = 1; i < depth; ++i) s += "]";
+    return s + "}";
+  };
+  // A comment's value is ignored, whatever it is: at the limit the recipe parses...
+  const auto at = parse_recipe_json(nested(kMaxRecipeJsonDepth));
+  EXPECT_TRUE(at.ok()) << at.error().message;
+  // ...one level deeper it is refused at the bracket that goes too deep, before nlohmann::json sees
+  // it.
+  expect_error(nested(kMaxRecipeJsonDepth + 1), Status::kParseError,
+               {"line 1, column " + std::to_string(12 + kMaxRecipeJsonDepth),
+                "nested deeper than the limit of 512"});
+}
+
+// Every prefix of every example, each in an allocation of exactly its size (ASan catches any
+// over-read), is a parse error; only the complete document (up to trailing whitespace) parses, to
+// the same recipe.
+TEST(RecipeJson, EveryPrefixOfEveryExample_IsAnErrorUnlessItIsTheWholeDocument) {
+  size_t prefixes = 0;
+  for (const auto& f : example_recipes()) {
+    const std::string text = read_text(f);
+    const auto full = parse_recipe_json(text);
+    ASSERT_TRUE(full.ok()) << f;
+    for (size_t len = 0; len < text.size(); ++len) {
+      auto buf = std::make_unique<char[]>(len ? len : 1);
+      std::copy(text.begin(), text.begin() + static_cast<ptrdiff_t>(len), buf.get());
+      const auto r = parse_recipe_json(std::string_view(buf.get(), len));
+      ++prefixes;
+      if (r.ok()) {
+        EXPECT_EQ(text.find_first_not_of(" \t\r\n", len), std::string::npos)
+            << f << ": prefix " << len << " parses but is not the whole document";
+        EXPECT_TRUE(*r == *full) << f << ": prefix " << len;
+        continue;
+      }
+      ASSERT_EQ(r.status(), Status::kParseError)
+          << f << ": prefix " << len << ": " << r.error().message;
+      ASSERT_FALSE(r.error().message.empty());
+    }
+  }
+  EXPECT_GT(prefixes, 5000u);
+}
+
 TEST(RecipeJson, ReadMissingFile_IsAnIoErrorNamingTheFile) {
   const auto r = read_recipe_json("/nonexistent/recipe.json");
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status(), Status::kIoError);
   EXPECT_NE(r.error().message.find("/nonexistent/recipe.json"), std::string::npos);
+}
+
+// The costliest noise the graph limits allow: fbm of fbm of fbm of perlin, 16 octaves each
+// (16^3 = 4096 = kMaxNoiseCost source samples, 4369 operations per point).
+const char* kCostliestNoise =
+    R"({"type": "fbm", "octaves": 16, "input": {"type": "fbm", "octaves": 16,
+    "input": {"type": "fbm", "octaves": 16, "input": {"type": "perlin"}}}})";
+
+TEST(RecipeLimits, EveryExample_IsFarBelowTheWorkLimits) {
+  std::printf("%-26s %10s %12s\n", "example", "triangles", "noise ops");
+  for (const auto& f : example_recipes()) {
+    const auto r = parse_recipe_json(read_text(f));
+    ASSERT_TRUE(r.ok()) << f << ": " << r.error().message;
+    const RecipeCost cost = estimate_recipe_cost(*r);
+    std::printf("%-26s %10llu %12.0f\n", f.filename().string().c_str(),
+                static_cast<unsigned long long>(cost.triangles), cost.noise_operations);
+    // At least 16x headroom: the limits refuse pathological recipes, never a plausible one.
+    EXPECT_LE(cost.triangles * 16, kMaxRecipeTriangles) << f;
+    EXPECT_LE(cost.noise_operations * 16, static_cast<double>(kMaxRecipeNoiseOperations)) << f;
+  }
+}
+
+TEST(RecipeLimits, NoiseOperations_CountEveryNodeEvaluation) {
+  const auto r = parse_recipe_json(std::string(R"({"noises": [)") + kCostliestNoise + R"(,
+      {"type": "add", "a": {"type": "constant", "value": 1}, "b": {"type": "warp", "strength": 0.5,
+       "input": {"type": "perlin"}, "warp": {"type": "worley_f1"}}}]})");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(noise_cost(r->noises[0]), 4096.0);
+  EXPECT_EQ(noise_operations(r->noises[0]), 1 + 16 * (1 + 16 * (1 + 16 * 1)));
+  // add 1 + constant 1 + warp (1 + perlin 1 + 3 x worley 4): constants and arithmetic are not free.
+  EXPECT_EQ(noise_operations(r->noises[1]), 1 + 1 + (1 + 1 + 3 * 4));
+}
+
+TEST(RecipeLimits, CylinderOfQuality4096_IsRefusedNamingTheLimit) {
+  // 4096 segments, rings about one segment apart along a 3-unit axis: 64 million triangles
+  // (built, this took 93 s and 6.2 GB, or ran out of memory).
+  const std::string json =
+      R"({"cylinders": [{"centers": [[0,-1.5,0],[0,1.5,0]], "radii": 0.3, "quality": 4096}]})";
+  expect_error(json, Status::kInvalidArgument,
+               {"cylinders[0]: the recipe's cutters would have", "kMaxRecipeTriangles = 4194304",
+                "lower its quality"});
+  const auto r =
+      parse_recipe_json(R"({"cylinders": [{"centers": [[0,-1.5,0],[0,1.5,0]], "radii": 0.3,
+      "quality": 64}]})");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  Recipe big = *r;
+  big.cylinders[0].quality = 4096;
+  const RecipeCost cost = estimate_recipe_cost(big);
+  EXPECT_GT(cost.triangles, 50'000'000u);
+  const auto v = validate_recipe(big);
+  ASSERT_FALSE(v.ok());
+  EXPECT_EQ(v.status(), Status::kInvalidArgument);
+  EXPECT_NE(v.error().message.find(std::to_string(cost.triangles) + " triangles"),
+            std::string::npos)
+      << v.error().message;
+}
+
+TEST(RecipeLimits, Quality256VolumeWithTheCostliestNoise_IsRefusedNamingTheLimit) {
+  // 256^3 samples x 4369 operations: 7.3e10 noise operations, hours of evaluation.
+  const std::string json = std::string(R"({"noises": [)") + kCostliestNoise +
+                           R"(], "volumes": [{"noise": 0, "quality": 256}]})";
+  expect_error(json, Status::kInvalidArgument,
+               {"volumes[0]: the recipe's noise needs 7.32997e+10 operations",
+                "16777216 samples x 4369 operations", "kMaxRecipeNoiseOperations = 33554432",
+                "fewer octaves"});
+  // The same noise on a small grid is fine: the limit is on the product.
+  const std::string small = std::string(R"({"noises": [)") + kCostliestNoise +
+                            R"(], "volumes": [{"noise": 0, "quality": 16}]})";
+  EXPECT_TRUE(parse_recipe_json(small).ok());
+}
+
+TEST(RecipeLimits, LimitsApplyToTheWholeRecipe) {
+  // One quality-1024 plane fits (2,109,440 triangles); two do not.
+  std::string one = std::string(R"({"planes": [{)") + kPlane + R"(, "quality": 1024})";
+  EXPECT_TRUE(parse_recipe_json(one + "]}").ok());
+  expect_error(one + ", {" + kPlane + R"(, "quality": 1024}]})", Status::kInvalidArgument,
+               {"planes[0]: the recipe's cutters would have 4218880 triangles (this one 2109440)"});
 }
 
 TEST(RecipeExamples, BulbCuttersStayBelowTheCap) {

@@ -33,6 +33,9 @@ struct PlaneCutterParams {
   // Optional: distance along n (mesh units) as a function of (u, v) in [-1,1]^2. Called once per
   // sheet vertex, in row order (v outer, u inner).
   std::function<double(double u, double v)> displacement;
+  // Most triangles the slab may have, 0 = no limit. Checked before the sheet (2 * quality^2) and
+  // again before the walls are built (their rows are known only once the sheet is displaced).
+  uint64_t max_triangles = 0;
 };
 
 // Slab solid of a plane cut: the displaced sheet (faces +n), skirt walls straight down -n from
@@ -48,7 +51,9 @@ struct PlaneCutterParams {
 // field over a convex domain, intersection-free by construction; a non-convex one is checked
 // with check_solid() here (kInvalidArgument if it folds).
 // Errors (kInvalidArgument): quality 0 or > 4096, non-finite or degenerate corners (zero normal),
-// empty mesh_bounds, non-finite displacement. Cost O(quality^2) vertices and calls.
+// empty mesh_bounds, non-finite displacement, more triangles than max_triangles (the message says
+// "more than the allowed N triangles"). Cost O(quality^2) vertices and calls (plus the walls:
+// 8 * quality * rows triangles).
 Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds);
 
 // A cylinder (or truncated cone, or cone) cut: capped and subdivided along its axis.
@@ -81,13 +86,17 @@ struct VolumeCutterParams {
   Vec3d position{0, 0, 0};
   double scale = 1;  // > 0
   Vec3d euler{0, 0, 0};
+  // Most triangles the surface may have, 0 = no limit: counted on the sampled grid
+  // (marching_cubes_triangle_count()) before the surface is built.
+  uint64_t max_triangles = 0;
 };
 
 // Marching-cubes solid (marching_cubes.hpp: closed, manifold, no self-intersection by
 // construction; no zero-area triangle). Where the region reaches the sampling box the surface is
 // closed half a cell beyond it. The field may give several disjoint pieces: one cutter.
 // Errors (kInvalidArgument): quality out of range, scale <= 0, non-finite placement, no sample
-// inside the region ("the cutter is empty"). Cost O(quality^3) calls, memory 8 * quality^3 bytes.
+// inside the region ("the cutter is empty"), more triangles than max_triangles ("more than the
+// allowed N triangles"). Cost O(quality^3) calls, memory 8 * quality^3 bytes.
 Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& volume);
 
 }  // namespace meshbits

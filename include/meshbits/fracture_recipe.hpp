@@ -50,7 +50,9 @@ Result<Record> make_fracture_record(const Recipe& recipe, const BoundingBox& fra
 
 // Decodes a fracture record against `frame` (the same one it was made with). kInvalidArgument if
 // `record` is not of type kFracture; otherwise decode()'s errors (kTruncated, kTrailingData,
-// kUnsupportedVersion, kMalformedRecord), the message prefixed with the record's name.
+// kUnsupportedVersion, kMalformedRecord, including a recipe over the work limits of recipe.hpp;
+// kInvalidMesh when the record's frame check does not match `frame`: the mesh was edited since the
+// fracture was encoded), the message prefixed with the record's name.
 Result<Recipe> read_fracture_record(const Record& record, const BoundingBox& frame);
 
 // Counts of a decoded record for reports: "2 planes, 1 cylinder, 0 volumes, 1 noise graph".

@@ -36,4 +36,8 @@ struct ScalarGrid {
 // Cost O(nx ny nz) time, O(output) memory plus one hash map of crossings.
 SolidMesh marching_cubes(const ScalarGrid& grid, double threshold);
 
+// The number of triangles marching_cubes(grid, threshold) returns, without building them (a size
+// query: refuse a surface too large before allocating it). O(nx ny nz) time, no allocation.
+uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold);
+
 }  // namespace meshbits

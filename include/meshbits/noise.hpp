@@ -99,14 +99,27 @@ inline constexpr size_t kMaxNoiseNodes = 256;
 // warp input, worley counts as 4): a hostile record cannot make evaluation explode.
 inline constexpr double kMaxNoiseCost = 4096.0;
 
+// Upper bound on node evaluations per point (noise_operations()). kMaxNoiseCost bounds the source
+// samples only; a record can share nodes, so a chain of add(x, x) over a constant would double the
+// work with every node at no source cost. Equal to kMaxRecipeNoiseOperations (recipe.hpp): a
+// graph above it could not be used by any cutter anyway.
+inline constexpr double kMaxNoiseOperations = 33554432.0;
+
 // Source evaluations one point costs (worley weighted 4), saturating; graph must be structurally
 // valid (inputs < index). O(nodes).
 double noise_cost(const NoiseGraph& graph);
 
+// Node evaluations one point costs: every node of the graph expanded into a tree counts 1 each
+// time it is evaluated (worley 4, as in noise_cost), so fractal octaves and warps multiply their
+// inputs' counts. Unlike noise_cost() it is never 0 (constants and arithmetic count), which is what
+// bounds the work of a recipe (recipe.hpp, kMaxRecipeNoiseWork). Saturates at 1e300; graph must be
+// structurally valid (inputs < index). O(nodes), one allocation.
+double noise_operations(const NoiseGraph& graph);
+
 // Checks structure and parameter ranges: non-empty, <= kMaxNoiseNodes, valid ops, inputs
 // < node index, unused fields zero, parameters finite and in the ranges above, cost <=
-// kMaxNoiseCost. `path` prefixes messages, e.g. "noises[1]" -> "noises[1].nodes[3].gain: ...".
-// Errors are kInvalidArgument. O(nodes).
+// kMaxNoiseCost, operations <= kMaxNoiseOperations. `path` prefixes messages, e.g. "noises[1]" ->
+// "noises[1].nodes[3].gain: ...". Errors are kInvalidArgument. O(nodes).
 Result<void> validate_noise_graph(const NoiseGraph& graph, const std::string& path = "noise");
 
 // Value of the graph at a 2D / 3D point. The graph must have passed validate_noise_graph; an

@@ -86,9 +86,52 @@ BoundingBox cutter_bounds(const PlaneCutter& plane);
 BoundingBox cutter_bounds(const CylinderCutter& cylinder);
 BoundingBox cutter_bounds(const VolumeCutter& volume);
 
-// Checks every range and index documented in docs/fracture.md; with `bbox`, also that no cutter
-// lies entirely outside it. Messages name the JSON path ("planes[2].noise: index 3 out of range
-// (the recipe has 2 noises)"). Errors are kInvalidArgument. O(size of the recipe).
+// --- Work limits (docs/fracture.md, "Work limits") --------------------------------------------
+
+// Cutter triangles a whole recipe may build (every plane, cylinder and volume together). Time and
+// memory of the booleans grow with it: a quality-4096 cylinder on a 3-unit axis (64 million
+// triangles) took 93 s and 6.2 GB or ran out of memory. The largest example (rock_volume.json)
+// builds 51,664, 81x below.
+inline constexpr uint64_t kMaxRecipeTriangles = uint64_t{1} << 22;  // 4,194,304
+// Noise operations (noise_operations() per sample, summed over every sample of every cutter) a
+// whole recipe may evaluate: at the 200-800 ns of a gradient sample (noise.hpp), seconds on one
+// core. The costliest example (rock_volume.json) needs 1,769,472, 19x below.
+inline constexpr uint64_t kMaxRecipeNoiseOperations = uint64_t{1} << 25;  // 33,554,432
+static_assert(kMaxNoiseOperations == static_cast<double>(kMaxRecipeNoiseOperations));
+
+// What one cutter costs to build, estimated from the recipe alone (no mesh, no noise evaluated).
+struct CutterCost {
+  // Triangles of the cutter solid at the recipe's quality. Exact for cylinders (the builder's
+  // rings); for planes the sheet 2q^2 plus one row of walls and the back-cap fan (2q^2 + 12q),
+  // which is exact when the sheet covers the mesh (taller walls and a refined grid are counted when
+  // the cutter is built, against the same limit); 0 for volumes (known only once the field is
+  // sampled: counted then, before the surface is built).
+  uint64_t triangles = 0;
+  uint64_t noise_samples = 0;  // plane (q+1)^2, cylinder side vertices, volume q^3; 0 without noise
+  double noise_operations = 0;  // noise_samples * noise_operations(graph), saturating
+};
+
+struct RecipeCost {
+  std::vector<CutterCost> cutters;    // record order: planes, cylinders, volumes
+  std::vector<std::string> elements;  // "planes[0]", ... one per entry of `cutters`
+  uint64_t triangles = 0;             // sums (saturating)
+  double noise_operations = 0;
+};
+
+// The estimate of every cutter of `recipe`, from the recipe alone (no allocation beyond the
+// result, no noise evaluated). Meaningful for a recipe whose ranges and indices are valid (what
+// validate_recipe() checks before it checks the limits); on any other it never crashes (an invalid
+// noise index counts as no noise). Deterministic. O(size of the recipe).
+RecipeCost estimate_recipe_cost(const Recipe& recipe);
+
+// Checks every range and index documented in docs/fracture.md, then the work limits:
+// estimate_recipe_cost() must stay within kMaxRecipeTriangles and kMaxRecipeNoiseOperations (the
+// message names the limit, its value, the estimate and the costliest cutter, e.g. "cylinders[0]:
+// the recipe's cutters would have 64077824 triangles (this one 64077824), more than the limit
+// kMaxRecipeTriangles = 4194304 (lower its quality)"). With `bbox`, also that no cutter lies
+// entirely outside it. Messages name the JSON path ("planes[2].noise: index 3 out of range (the
+// recipe has 2 noises)"). Errors are kInvalidArgument. O(size of the recipe): refusing an
+// over-limit recipe allocates nothing and evaluates no noise.
 Result<void> validate_recipe(const Recipe& recipe, const BoundingBox* bbox = nullptr);
 
 // --- JSON (src/recipe_json.cpp) ---------------------------------------------------------------
@@ -98,9 +141,17 @@ struct RecipeJsonOptions {
   std::string source = "recipe";      // file name used as the prefix of error messages
 };
 
-// Parses and validates a JSON recipe. Errors: kParseError (not JSON, wrong types, unknown or
-// missing fields, unknown node types) and kInvalidArgument (ranges, indices, bbox), each message
-// "<source>: <json path>: <what is wrong> (<what to do>)". Never throws. O(text size).
+// Deepest nesting of arrays and objects a recipe's JSON text may have (a chain of kMaxNoiseNodes
+// noise nodes needs 260 levels).
+inline constexpr size_t kMaxRecipeJsonDepth = 512;
+
+// Parses and validates a JSON recipe. The text must be UTF-8 (RFC 3629: no overlong forms,
+// surrogates or code points above U+10FFFF) without a NUL byte, nested at most
+// kMaxRecipeJsonDepth deep; otherwise kParseError "<source>: line L, column C (byte B): ..."
+// (columns count bytes from 1). Other errors: kParseError (not JSON, wrong types, unknown or
+// missing fields, unknown node types) and kInvalidArgument (ranges, indices, bbox, work limits),
+// each message "<source>: <json path>: <what is wrong> (<what to do>)". Never throws, never reads
+// outside `text`. O(text size).
 Result<Recipe> parse_recipe_json(std::string_view text, const RecipeJsonOptions& options = {});
 // Reads `path` and parses it (options.source defaults to path). kIoError if unreadable.
 Result<Recipe> read_recipe_json(const std::string& path, RecipeJsonOptions options = {});

@@ -6,6 +6,8 @@
 // default values, uniform scales) is what the round-trip tests check.
 #include "meshbits/fracture_record.hpp"
 
+#include "meshbits/checksum.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -104,6 +106,7 @@ struct Frame {
   double lo[3];
   double span;  // S
   double step;  // 2S / 65535
+  uint16_t check;  // fracture_frame_check() of the box
 };
 
 Result<Frame> make_frame(const BoundingBox& box) {
@@ -118,6 +121,7 @@ Result<Frame> make_frame(const BoundingBox& box) {
   for (size_t k = 0; k < 3; ++k) f.lo[k] = 0.5 * (double(box.min[k]) + double(box.max[k])) - s;
   f.span = s;
   f.step = 2.0 * s / 65535.0;
+  f.check = fracture_frame_check(box);
   return f;
 }
 
@@ -401,6 +405,7 @@ void put_node(BitWriter& w, const NoiseNode& n, size_t i) {
 std::vector<uint8_t> encode_impl(const Recipe& q, const Frame& f, Marks* marks) {
   BitWriter w;
   w.put(kFractureRecordVersion, 4);
+  w.put(f.check, 16);
   w.eg(q.noises.size());
   w.eg(q.planes.size());
   w.eg(q.cylinders.size());
@@ -454,10 +459,27 @@ class Decoder {
     Recipe out;
     const uint64_t version = r_.get(4);
     if (r_.truncated()) return truncated("the version field");
-    if (version != kFractureRecordVersion)
-      return Error{Status::kUnsupportedVersion, "fracture record: version " + std::to_string(version) +
-                                                    " (this build reads version " +
-                                                    std::to_string(kFractureRecordVersion) + "; upgrade meshbits)"};
+    if (version != kFractureRecordVersion && version != kFractureRecordVersionUnchecked)
+      return Error{Status::kUnsupportedVersion,
+                   "fracture record: version " + std::to_string(version) +
+                       " (this build reads versions " +
+                       std::to_string(kFractureRecordVersionUnchecked) + " and " +
+                       std::to_string(kFractureRecordVersion) + "; upgrade meshbits)"};
+    if (version == kFractureRecordVersion) {
+      const uint64_t check = r_.get(16);
+      if (r_.truncated()) return truncated("the frame check");
+      if (check != f_.check) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, " (record 0x%04X, mesh 0x%04X)",
+                      static_cast<unsigned>(check), static_cast<unsigned>(f_.check));
+        return Error{Status::kInvalidMesh,
+                     std::string("fracture record: the mesh's frame (its bounding box with the "
+                                 "payload bits cleared) "
+                                 "changed since the fracture was encoded") +
+                         buf +
+                         ", so its cuts would land in the wrong places (re-encode the fracture)"};
+      }
+    }
     uint64_t counts[4];
     static constexpr const char* kWhat[4] = {"noises", "planes", "cylinders", "volumes"};
     for (int k = 0; k < 4; ++k) {
@@ -735,6 +757,19 @@ double expanded_size(const NoiseGraph& g) {
 }
 
 }  // namespace
+
+uint16_t fracture_frame_check(const BoundingBox& frame) {
+  uint8_t bytes[24];
+  for (size_t k = 0; k < 6; ++k) {
+    const uint32_t u = std::bit_cast<uint32_t>(k < 3 ? frame.min[k] : frame.max[k - 3]);
+    for (size_t b = 0; b < 4; ++b) bytes[4 * k + b] = static_cast<uint8_t>(u >> (8 * b));
+  }
+  return static_cast<uint16_t>(crc32(bytes) & 0xFFFFu);
+}
+
+bool fracture_record_has_frame_check(std::span<const uint8_t> bytes) {
+  return !bytes.empty() && (bytes[0] & 0x0F) == kFractureRecordVersion;
+}
 
 Result<Recipe> quantize(const Recipe& recipe, const BoundingBox& frame) {
   auto f = make_frame(frame);

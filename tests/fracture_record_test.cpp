@@ -2,8 +2,11 @@
 // against the paper, and hostile input (include/meshbits/fracture_record.hpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 
 #include "meshbits/fracture_record.hpp"
@@ -58,7 +61,7 @@ class RandomRecipes {
       PlaneCutter p;
       p.corners = {Vec3f{-1.5f, real(-1, 1), -1.5f}, Vec3f{1.5f, real(-1, 1), -1.5f}, Vec3f{1.5f, real(-1, 1), 1.5f},
                    Vec3f{-1.5f, real(-1, 1), 1.5f}};
-      p.quality = static_cast<uint32_t>(pick(1, 1024));
+      p.quality = static_cast<uint32_t>(pick(1, pick(0, 3) == 0 ? 1024 : 256));
       if (n > 0 && coin()) {
         p.noise = pick(0, n - 1);
         p.strength = real(-0.5f, 0.5f);
@@ -69,7 +72,8 @@ class RandomRecipes {
       CylinderCutter c;
       c.centers = {Vec3f{real(-1, 1), -1.5f, real(-1, 1)}, Vec3f{real(-1, 1), 1.5f, real(-1, 1)}};
       c.radii = {real(0.05f, 1), coin() ? 0.0f : real(0.05f, 1)};
-      c.quality = static_cast<uint32_t>(pick(3, 4096));
+      // The full range sometimes; mostly below the size where kMaxRecipeTriangles refuses it.
+      c.quality = static_cast<uint32_t>(pick(3, pick(0, 3) == 0 ? 4096 : 512));
       if (n > 0 && coin()) {
         c.noise = pick(0, n - 1);
         c.strength = real(-0.2f, 0.2f);
@@ -80,7 +84,7 @@ class RandomRecipes {
       for (int i = pick(0, 2); i > 0; --i) {
         VolumeCutter v;
         v.noise = pick(0, n - 1);
-        v.quality = static_cast<uint32_t>(pick(2, 256));
+        v.quality = static_cast<uint32_t>(pick(2, pick(0, 3) == 0 ? 256 : 64));
         v.threshold = real(-2, 2);
         v.position = {real(-1, 1), real(-1, 1), real(-1, 1)};
         v.scale = real(0.01f, 1.5f);
@@ -311,10 +315,10 @@ TEST(FractureRecord, TrailingBytesAndPadding_AreTrailingData) {
   Recipe r;
   PlaneCutter p;
   p.corners = {Vec3f{-1, 0, -1}, Vec3f{1, 0, -1}, Vec3f{1, 0, 1}, Vec3f{-1, 0, 1}};
-  p.quality = 8;  // eg(7) = 7 bits: 4 + 6 + 192 + 7 = 209 bits -> 7 padding bits
+  p.quality = 8;  // eg(7) = 7 bits: 4 + 16 + 6 + 192 + 7 = 225 bits -> 7 padding bits
   r.planes.push_back(p);
   auto bytes = *encode(r, kUnit);
-  ASSERT_EQ(bytes.size(), 27u);
+  ASSERT_EQ(bytes.size(), 29u);
   auto longer = bytes;
   longer.push_back(0);
   EXPECT_EQ(decode(longer, kUnit).status(), Status::kTrailingData);
@@ -339,15 +343,18 @@ TEST(FractureRecord, BadOpcodeAndVersion_AreDistinctErrors) {
   r.noises.push_back(NoiseGraph{"", {c}});
   auto bytes = *encode(r, kUnit);
   ASSERT_TRUE(decode(bytes, kUnit).ok());
-  // version (4) + counts eg(1) (3) + eg(0) x 3 (3) + node count eg(0) (1): opcode at bit 11.
+  // version (4) + frame check (16) + counts eg(1) (3) + eg(0) x 3 (3) + node count eg(0) (1):
+  // opcode at bit 27.
   auto bad_op = bytes;
-  set_bits(bad_op, 11, 31, 5);
+  set_bits(bad_op, 27, 31, 5);
   const auto e = decode(bad_op, kUnit);
   EXPECT_EQ(e.status(), Status::kMalformedRecord);
   EXPECT_NE(e.error().message.find("bad opcode 31"), std::string::npos) << e.error().message;
   auto bad_version = bytes;
-  set_bits(bad_version, 0, 2, 4);
-  EXPECT_EQ(decode(bad_version, kUnit).status(), Status::kUnsupportedVersion);
+  for (uint32_t v : {0u, 3u, 15u}) {
+    set_bits(bad_version, 0, v, 4);
+    EXPECT_EQ(decode(bad_version, kUnit).status(), Status::kUnsupportedVersion) << v;
+  }
 }
 
 // Random bytes and bit-flipped records never crash; anything that decodes is a valid quantized
@@ -376,7 +383,9 @@ TEST(FractureRecord, GarbledBytes_NeverCrash) {
   for (int i = 0; i < 20000; ++i) {
     std::vector<uint8_t> b(static_cast<size_t>(rng() % 48));
     for (uint8_t& x : b) x = static_cast<uint8_t>(rng());
-    if (!b.empty()) b[0] = static_cast<uint8_t>((b[0] & 0xf0) | kFractureRecordVersion);  // get past the version
+    // Get past the version; a random version-2 frame check rarely matches, so mostly version 1.
+    const uint32_t version = i % 4 ? kFractureRecordVersionUnchecked : kFractureRecordVersion;
+    if (!b.empty()) b[0] = static_cast<uint8_t>((b[0] & 0xf0) | version);
     check(b);
   }
   for (const auto& s : seeds) {
@@ -387,6 +396,245 @@ TEST(FractureRecord, GarbledBytes_NeverCrash) {
     }
   }
   EXPECT_GT(decoded, 0u) << "some mutations still decode (and were checked)";
+}
+
+// --- frame check (docs/format.md section 11) ----------------------------------------------------
+
+// What meshbits 0.1.0 wrote (record version 1, no frame check) for kOldRecipe in kOldFrame, kept as
+// bytes so that a change of the encoder cannot change the fixture with it.
+const char* kOldRecipe =
+    R"({"noises": [{"type": "fbm", "octaves": 3, "input": {"type": "scale", "scale": 2.5,
+    "input": {"type": "perlin", "seed": 7}}}],
+    "planes": [{"corners": [[-1.5,0.1,-1.5],[1.5,0.1,-1.5],[1.5,0.1,1.5],[-1.5,0.1,1.5]], "quality": 24,
+                "noise": 0, "strength": 0.1}],
+    "cylinders": [{"centers": [[0.2,-1.2,0.1],[0.3,1.2,-0.1]], "radii": [0.3, 0.25], "quality": 40}],
+    "volumes": [{"noise": 0, "quality": 20, "threshold": 0.1, "position": [0.5, 0.2, 0.1], "scale": 0.5,
+                 "rotation": [0, 0, 90]}]})";
+const BoundingBox kOldFrame{{-1, -1.00001f, -1}, {1, 1.00004f, 1}};
+const std::vector<uint8_t> kOldRecord = {
+    0x21, 0x49, 0x06, 0x88, 0x34, 0x28, 0x4D, 0x32, 0x00, 0x88, 0x99, 0x21, 0x00,
+    0xC8, 0xFF, 0xB7, 0x99, 0x21, 0x00, 0xC8, 0xFF, 0xB7, 0x99, 0xE1, 0xFF, 0x37,
+    0x00, 0x88, 0x99, 0xE1, 0xFF, 0x37, 0xC4, 0x65, 0xC8, 0xCC, 0x38, 0x33, 0x63,
+    0x66, 0x38, 0x33, 0xB9, 0xCC, 0x9C, 0x99, 0x37, 0x33, 0x01, 0x00, 0x01, 0x1A,
+    0x70, 0x9A, 0xE4, 0xFF, 0x93, 0x99, 0xD1, 0xCC, 0x10, 0x00, 0x64, 0x00, 0x0C};
+
+TEST(FractureRecord, Version1RecordOfTheLastRelease_StillDecodesExactlyButUnchecked) {
+  const auto recipe = parse_recipe_json(kOldRecipe);
+  ASSERT_TRUE(recipe.ok()) << recipe.error().message;
+  const auto q = quantize(*recipe, kOldFrame);
+  ASSERT_TRUE(q.ok());
+  auto copy = std::make_unique<uint8_t[]>(kOldRecord.size());
+  std::copy(kOldRecord.begin(), kOldRecord.end(), copy.get());
+  const std::span<const uint8_t> old(copy.get(), kOldRecord.size());
+  EXPECT_FALSE(fracture_record_has_frame_check(old));
+  const auto back = decode(old, kOldFrame);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_TRUE(*back == *q);
+  // The same recipe now encodes as version 2: the old layout plus 16 bits after the version.
+  const auto now = encode(*recipe, kOldFrame);
+  ASSERT_TRUE(now.ok());
+  EXPECT_TRUE(fracture_record_has_frame_check(*now));
+  EXPECT_EQ(now->size(), kOldRecord.size() + 2);
+  // Every strict prefix of the old record is truncated too (fresh allocations, for ASan).
+  for (size_t len = 0; len < kOldRecord.size(); ++len) {
+    auto prefix = std::make_unique<uint8_t[]>(len ? len : 1);
+    std::copy(kOldRecord.begin(), kOldRecord.begin() + static_cast<ptrdiff_t>(len), prefix.get());
+    EXPECT_EQ(decode(std::span<const uint8_t>(prefix.get(), len), kOldFrame).status(),
+              Status::kTruncated)
+        << len;
+  }
+}
+
+TEST(FractureRecord, FrameCheck_IsTheDocumentedCrcOfTheFrameBits) {
+  EXPECT_EQ(fracture_frame_check(kUnit), 0x6179) << "docs/format.md section 11 example";
+  Recipe r;
+  PlaneCutter p;
+  p.corners = {Vec3f{-1, 0, -1}, Vec3f{1, 0, -1}, Vec3f{1, 0, 1}, Vec3f{-1, 0, 1}};
+  r.planes.push_back(p);
+  const auto bytes = encode(r, kUnit);
+  ASSERT_TRUE(bytes.ok());
+  ASSERT_GE(bytes->size(), 3u);
+  // version 2 in bits 0..3, the check in bits 4..19 (LSB first).
+  const uint32_t head = (*bytes)[0] | (uint32_t{(*bytes)[1]} << 8) | (uint32_t{(*bytes)[2]} << 16);
+  EXPECT_EQ(head & 15u, 2u);
+  EXPECT_EQ((head >> 4) & 0xFFFFu, 0x6179u);
+}
+
+TEST(FractureRecord, ChangedFrame_IsAnErrorThatSaysReencode) {
+  const auto recipe = parse_recipe_json(kOldRecipe);
+  ASSERT_TRUE(recipe.ok());
+  const auto bytes = encode(*recipe, kOldFrame);
+  ASSERT_TRUE(bytes.ok());
+  ASSERT_TRUE(decode(*bytes, kOldFrame).ok()) << "the frame it was encoded in";
+  // The max-x vertex moved by 5%, and frames that differ in one bit of one bound.
+  std::vector<BoundingBox> moved;
+  BoundingBox b = kOldFrame;
+  b.max[0] *= 1.05f;
+  moved.push_back(b);
+  for (size_t k = 0; k < 6; ++k) {
+    BoundingBox one = kOldFrame;
+    float& v = k < 3 ? one.min[k] : one.max[k - 3];
+    v = std::nextafter(v, 10.0f);
+    moved.push_back(one);
+  }
+  for (const BoundingBox& m : moved) {
+    const auto r = decode(*bytes, m);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status(), Status::kInvalidMesh);
+    EXPECT_NE(r.error().message.find("frame"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("changed since the fracture was encoded"), std::string::npos);
+    EXPECT_NE(r.error().message.find("re-encode the fracture"), std::string::npos)
+        << r.error().message;
+  }
+  // A version-1 record cannot tell: it decodes in the moved frame (at shifted places).
+  EXPECT_TRUE(decode(kOldRecord, moved[0]).ok());
+}
+
+// --- work limits of a decoded record (docs/format.md section 11)
+// ----------------------------------
+
+// Writes fields LSB first as docs/fracture.md specifies: an independent encoder for records that
+// encode() refuses to write.
+class TestBits {
+ public:
+  void put(uint64_t v, unsigned n) {
+    for (unsigned i = 0; i < n; ++i, ++pos_) {
+      if ((pos_ & 7) == 0) bytes.push_back(0);
+      if ((v >> i) & 1) bytes.back() = static_cast<uint8_t>(bytes.back() | (1u << (pos_ & 7)));
+    }
+  }
+  void eg(uint64_t n) {
+    const uint64_t x = n + 1;
+    const unsigned l = static_cast<unsigned>(std::bit_width(x));
+    put(0, l - 1);
+    put(1, 1);
+    put(x, l - 1);
+  }
+  std::vector<uint8_t> bytes;
+
+ private:
+  size_t pos_ = 0;
+};
+
+void put_header(TestBits& w, uint32_t version, const BoundingBox& frame, uint64_t noises,
+                uint64_t planes, uint64_t cylinders, uint64_t volumes) {
+  w.put(version, 4);
+  if (version == 2) w.put(fracture_frame_check(frame), 16);
+  for (uint64_t n : {noises, planes, cylinders, volumes}) w.eg(n);
+}
+
+TEST(FractureRecord, RecordWithACylinderOfQuality4096_IsRefusedNamingTheLimit) {
+  for (uint32_t version : {1u, 2u}) {
+    TestBits w;
+    put_header(w, version, kUnit, 0, 0, 1, 0);
+    // c0 (0, -0.75, 0), c1 (0, 0.75, 0), radius 0.15 in the unit frame (lo -1, step 2 * 2 / 65535).
+    for (uint32_t c : {32768u, 20480u, 32768u, 32768u, 45055u, 32768u}) w.put(c, 16);
+    w.put(2458, 16);
+    w.put(2458, 16);
+    w.eg(4096 - 3);
+    auto copy = std::make_unique<uint8_t[]>(w.bytes.size());
+    std::copy(w.bytes.begin(), w.bytes.end(), copy.get());
+    const auto r = decode(std::span<const uint8_t>(copy.get(), w.bytes.size()), kUnit);
+    ASSERT_FALSE(r.ok()) << version;
+    EXPECT_EQ(r.status(), Status::kMalformedRecord) << r.error().message;
+    EXPECT_NE(r.error().message.find("cylinders[0]: the recipe's cutters would have"),
+              std::string::npos)
+        << r.error().message;
+    EXPECT_NE(r.error().message.find("kMaxRecipeTriangles = 4194304"), std::string::npos)
+        << r.error().message;
+    // The same record at quality 64 decodes (the layout above is right).
+    TestBits ok;
+    put_header(ok, version, kUnit, 0, 0, 1, 0);
+    for (uint32_t c : {32768u, 20480u, 32768u, 32768u, 45055u, 32768u}) ok.put(c, 16);
+    ok.put(2458, 16);
+    ok.put(2458, 16);
+    ok.eg(64 - 3);
+    const auto fine = decode(ok.bytes, kUnit);
+    ASSERT_TRUE(fine.ok()) << fine.error().message;
+    EXPECT_EQ(fine->cylinders[0].quality, 64u);
+  }
+}
+
+TEST(FractureRecord, RecordWithAQuality256VolumeOfTheCostliestNoise_IsRefusedNamingTheLimit) {
+  for (uint32_t version : {1u, 2u}) {
+    TestBits w;
+    put_header(w, version, kUnit, 1, 0, 0, 1);
+    w.eg(4 -
+         1);  // four nodes: perlin, then fbm x 3 with 16 octaves each (default lacunarity, gain)
+    w.put(0, 5);  // perlin
+    w.eg(0);      // seed 0
+    for (int k = 0; k < 3; ++k) {
+      w.put(6, 5);   // fbm
+      w.eg(0);       // input: the node before
+      w.put(0, 1);   // octaves not the default 4:
+      w.put(15, 4);  // 16
+      w.put(1, 1);   // lacunarity default
+      w.put(1, 1);   // gain default
+    }
+    // volume: noise index (0 bits for one noise), quality, threshold 0, centre, scale 0.5, no
+    // rotation
+    w.eg(256 - 2);
+    w.put(0, 12);
+    for (uint32_t c : {32768u, 32768u, 32768u}) w.put(c, 16);
+    w.put(8192, 16);
+    for (int k = 0; k < 3; ++k) w.put(1, 1);
+    auto copy = std::make_unique<uint8_t[]>(w.bytes.size());
+    std::copy(w.bytes.begin(), w.bytes.end(), copy.get());
+    const auto r = decode(std::span<const uint8_t>(copy.get(), w.bytes.size()), kUnit);
+    ASSERT_FALSE(r.ok()) << version;
+    EXPECT_EQ(r.status(), Status::kMalformedRecord) << r.error().message;
+    EXPECT_NE(r.error().message.find("volumes[0]: the recipe's noise needs"), std::string::npos)
+        << r.error().message;
+    EXPECT_NE(r.error().message.find("kMaxRecipeNoiseOperations = 33554432"), std::string::npos)
+        << r.error().message;
+    // The layout is right: at quality 16 the same record decodes.
+    std::vector<uint8_t> small;
+    {
+      TestBits s;
+      put_header(s, version, kUnit, 1, 0, 0, 1);
+      s.eg(3);
+      s.put(0, 5);
+      s.eg(0);
+      for (int k = 0; k < 3; ++k) {
+        s.put(6, 5);
+        s.eg(0);
+        s.put(0, 1);
+        s.put(15, 4);
+        s.put(1, 1);
+        s.put(1, 1);
+      }
+      s.eg(16 - 2);
+      s.put(0, 12);
+      for (uint32_t c : {32768u, 32768u, 32768u}) s.put(c, 16);
+      s.put(8192, 16);
+      for (int k = 0; k < 3; ++k) s.put(1, 1);
+      small = s.bytes;
+    }
+    const auto fine = decode(small, kUnit);
+    ASSERT_TRUE(fine.ok()) << fine.error().message;
+    EXPECT_EQ(fine->volumes[0].quality, 16u);
+    EXPECT_EQ(noise_cost(fine->noises[0]), 4096.0);
+  }
+}
+
+// A record can share nodes (JSON cannot): add(x, x) chained over a constant costs no source sample
+// (kMaxNoiseCost) but doubles the work with each node, 2^60 evaluations per point here.
+TEST(FractureRecord, RecordWithASharedNodeChain_IsRefusedBeforeAnyEvaluation) {
+  TestBits w;
+  put_header(w, 2, kUnit, 1, 0, 0, 0);
+  w.eg(61 - 1);  // 61 nodes: a constant, then 60 x add(previous, previous)
+  w.put(20, 5);
+  w.put(0, 12);  // constant 0
+  for (int k = 0; k < 60; ++k) {
+    w.put(13, 5);
+    w.eg(0);
+    w.eg(0);
+  }
+  const auto r = decode(w.bytes, kUnit);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status(), Status::kMalformedRecord) << r.error().message;
+  EXPECT_NE(r.error().message.find("kMaxNoiseOperations = 33554432"), std::string::npos)
+      << r.error().message;
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // meshbits: the fracture record — a compact binary form of a Recipe, stored in the mesh's bits.
 //
 // Layout, precision and the bit-count comparison with the paper are specified in
-// docs/fracture.md. In short: an LSB-first bit stream of a 4-bit version, element counts, the
+// docs/fracture.md (the version and the frame check: docs/format.md section 11). In short: an
+// LSB-first bit stream of a 4-bit version, a 16-bit check of the frame, element counts, the
 // noise graphs (5-bit opcodes, input references and quantized parameters) and the cutters
 // (coordinates as 16-bit fixed point), zero-padded to a whole byte.
 //
@@ -10,7 +11,8 @@
 // cutters may reach one box size beyond the mesh on every side. One step is 2H / 65535 and the
 // quantization error is at most half a step: for a box of size S along its longest axis,
 // |error| <= S / 65535 per coordinate (unit sphere, S = 2: 3.05e-5).
-// The decoder must be given the same frame as the encoder, bit for bit.
+// The decoder must be given the same frame as the encoder, bit for bit; it refuses a version-2
+// record whose frame check does not match (kInvalidMesh).
 #pragma once
 
 #include <cstddef>
@@ -24,7 +26,19 @@
 
 namespace meshbits {
 
-inline constexpr uint32_t kFractureRecordVersion = 1;
+// The version encode() writes: 2 stores a 16-bit check of the frame after the version field
+// (docs/format.md section 11). decode() also reads version 1 (meshbits 0.1.0), which has none.
+inline constexpr uint32_t kFractureRecordVersion = 2;
+inline constexpr uint32_t kFractureRecordVersionUnchecked = 1;
+
+// The frame check of a version-2 record: the low 16 bits of CRC-32/ISO-HDLC over the frame's six
+// float32 bit patterns (min x, y, z, max x, y, z, little endian). Any change of a frame bit changes
+// it with probability 1 - 2^-16. O(1).
+uint16_t fracture_frame_check(const BoundingBox& frame);
+
+// True if `bytes` starts a record that carries a frame check (version 2), false for version 1 (an
+// "unchecked" record: a changed frame cannot be detected) and for anything else. O(1).
+bool fracture_record_has_frame_check(std::span<const uint8_t> bytes);
 
 // The recipe as the record stores it: every value rounded to its code, the mesh path and noise
 // names cleared. Errors (kInvalidArgument): the recipe fails validate_recipe, the frame is empty
@@ -36,12 +50,16 @@ Result<Recipe> quantize(const Recipe& recipe, const BoundingBox& frame);
 // exactly. Output is deterministic. O(size), one allocation.
 Result<std::vector<uint8_t>> encode(const Recipe& recipe, const BoundingBox& frame);
 
-// Decodes a record; `bytes` is treated as hostile. Errors, each distinct:
+// Decodes a record (version 2, or version 1 without a frame check); `bytes` is treated as
+// hostile. Errors, each distinct:
 //   kTruncated          the record ends before its last field
 //   kTrailingData       bytes after the last field, or non-zero padding bits
-//   kUnsupportedVersion version field != kFractureRecordVersion
+//   kUnsupportedVersion version field other than 1 or 2
+//   kInvalidMesh        version 2 and `frame` is not the frame the record was encoded in (its
+//                       check differs): the mesh was edited since (re-encode the fracture)
 //   kMalformedRecord    bad opcode, bad input reference, value out of range, too many elements,
-//                       noise graph too costly (kMaxNoiseCost)
+//                       noise graph too costly (kMaxNoiseCost), recipe over the work limits
+//                       (kMaxRecipeTriangles, kMaxRecipeNoiseOperations; recipe.hpp)
 //   kInvalidArgument    unusable frame
 // Never reads outside `bytes`, never crashes, never throws. Memory is bounded by the element
 // limits (kMaxRecordNoises etc.). O(bytes.size()).

@@ -420,7 +420,10 @@ std::string describe_fracture_record(const Record& record, const Reservoir& rese
   if (record.type != static_cast<uint8_t>(RecordType::kFracture)) return {};
   Result<Recipe> r = read_fracture_record(record, fracture_frame(reservoir, settings));
   if (!r) return "cannot be decoded: " + r.error().message;
-  return describe_recipe(*r) + ", " + std::to_string(8 * record.body.size()) + " bits";
+  return describe_recipe(*r) + ", " + std::to_string(8 * record.body.size()) + " bits" +
+         (fracture_record_has_frame_check(record.body)
+              ? ""
+              : ", frame unchecked (a version 1 record: re-encode it to detect edits of the bounding box)");
 }
 
 void add_encode_fracture(CLI::App& app, Commands& out) {

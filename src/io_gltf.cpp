@@ -318,37 +318,87 @@ std::string where(size_t mesh, size_t prim) {
   return "mesh " + std::to_string(mesh) + " primitive " + std::to_string(prim);
 }
 
-// Bytes of each buffer that hold reservoir positions, one bit per byte.
-class ByteMarks {
+// The bytes of each buffer that hold reservoir positions. A query first compares coarse intervals
+// (each POSITION accessor's first to last byte) and, for the interleaved case, the phase of equal
+// strides; only when those cannot decide does it build an exact map (one bit per byte) of that
+// buffer. So an ordinary file costs O(accessors log accessors) and allocates nothing per byte.
+class PositionBytes {
  public:
-  explicit ByteMarks(const tinygltf::Model& m) : bits_(m.buffers.size()) {
-    for (size_t b = 0; b < m.buffers.size(); ++b) size_.push_back(m.buffers[b].data.size());
+  PositionBytes(const tinygltf::Model& m, const std::vector<ElementRange>& ranges)
+      : ranges_(ranges), runs_(m.buffers.size()), bits_(m.buffers.size()) {
+    for (const tinygltf::Buffer& b : m.buffers) size_.push_back(b.data.size());
+    for (size_t i = 0; i < ranges.size(); ++i)
+      if (ranges[i].count > 0)
+        runs_[ranges[i].buffer].push_back(
+            {ranges[i].offset, ranges[i].offset + (ranges[i].count - 1) * ranges[i].stride + 12,
+             i});
+    for (auto& r : runs_)
+      std::sort(r.begin(), r.end(), [](const Run& x, const Run& y) { return x.begin < y.begin; });
+    for (auto& r : runs_) {  // prefix maximum of the ends, for the search below
+      size_t max_end = 0;
+      for (Run& run : r) run.max_end_before = std::exchange(max_end, std::max(max_end, run.end));
+    }
   }
-  void mark(uint32_t buffer, size_t begin, size_t len) {
-    std::vector<uint64_t>& w = bits_[buffer];
-    if (w.empty()) w.assign((size_[buffer] + 63) / 64, 0);
-    for (size_t i = begin; i < begin + len && i < size_[buffer]; ++i)
-      w[i / 64] |= uint64_t{1} << (i % 64);
-  }
-  // First marked byte in [begin, begin + len) of `buffer` (clamped to the buffer), or SIZE_MAX.
-  size_t first_marked(size_t buffer, size_t begin, size_t len) const {
-    if (buffer >= bits_.size() || bits_[buffer].empty() || begin >= size_[buffer]) return SIZE_MAX;
-    const size_t end = std::min(size_[buffer], begin + std::min(len, size_[buffer]));
-    const std::vector<uint64_t>& w = bits_[buffer];
-    for (size_t i = begin; i < end;) {
-      if (i % 64 == 0 && i + 64 <= end) {
-        if (w[i / 64] == 0) {
-          i += 64;
-          continue;
-        }
+
+  // First byte of `count` elements of `elem` bytes every `stride` bytes from `base` of `buffer`
+  // that is also a position byte, or SIZE_MAX. Elements past the buffer's end are clamped.
+  size_t first_shared(size_t buffer, size_t base, size_t stride, size_t elem, size_t count) {
+    if (buffer >= runs_.size() || runs_[buffer].empty() || count == 0 || elem == 0) return SIZE_MAX;
+    if (stride < elem) stride = elem;
+    const size_t end =
+        count > (SIZE_MAX - base) / stride ? SIZE_MAX : base + (count - 1) * stride + elem;
+    bool need_exact = false;
+    const std::vector<Run>& runs = runs_[buffer];
+    // The first run that can reach `base`: the prefix maximum of the ends is monotone.
+    auto first = std::partition_point(runs.begin(), runs.end(), [&](const Run& r) {
+      return std::max(r.max_end_before, r.end) <= base;
+    });
+    for (auto it = first; it != runs.end(); ++it) {
+      const Run& run = *it;
+      if (run.begin >= end) break;
+      if (run.end <= base) continue;
+      const ElementRange& p = ranges_[run.slot];
+      const bool packed = count == 1 || stride == elem;
+      if (packed && p.stride == 12) return std::max(base, run.begin);  // two solid runs that meet
+      if (stride == p.stride) {
+        // Equal periods: the elements meet only if their phases do (interleaved attributes don't).
+        const size_t phase = (base + stride - p.offset % stride) % stride;
+        if (phase >= 12 && phase + elem <= stride) continue;
       }
-      if (w[i / 64] >> (i % 64) & 1) return i;
-      ++i;
+      need_exact = true;
+    }
+    if (!need_exact) return SIZE_MAX;
+    std::vector<uint64_t>& w = marks(buffer);
+    const size_t size = size_[buffer];
+    for (size_t i = 0; i < count; ++i) {
+      const size_t b = base + i * stride;
+      if (b >= size) break;
+      for (size_t k = b; k < std::min(size, b + elem); ++k)
+        if (w[k / 64] >> (k % 64) & 1) return k;
     }
     return SIZE_MAX;
   }
 
  private:
+  struct Run {
+    size_t begin, end, slot;
+    size_t max_end_before = 0;
+  };
+  std::vector<uint64_t>& marks(size_t buffer) {
+    std::vector<uint64_t>& w = bits_[buffer];
+    if (!w.empty() || size_[buffer] == 0) return w;
+    w.assign((size_[buffer] + 63) / 64, 0);
+    for (const Run& run : runs_[buffer]) {
+      const ElementRange& p = ranges_[run.slot];
+      for (size_t i = 0; i < p.count; ++i)
+        for (size_t k = p.offset + i * p.stride;
+             k < p.offset + i * p.stride + 12 && k < size_[buffer]; ++k)
+          w[k / 64] |= uint64_t{1} << (k % 64);
+    }
+    return w;
+  }
+  const std::vector<ElementRange>& ranges_;
+  std::vector<std::vector<Run>> runs_;
   std::vector<std::vector<uint64_t>> bits_;
   std::vector<size_t> size_;
 };
@@ -359,9 +409,7 @@ class ByteMarks {
 // buffer view that no accessor uses (images, extension data), against the POSITION elements.
 std::string aliasing_refusal(const tinygltf::Model& m, const std::vector<ElementRange>& ranges,
                              const std::vector<int>& slot_of_accessor) {
-  ByteMarks marks(m);
-  for (const ElementRange& r : ranges)
-    for (size_t i = 0; i < r.count; ++i) marks.mark(r.buffer, r.offset + i * r.stride, 12);
+  PositionBytes marks(m, ranges);
   std::map<size_t, std::string> role;
   for (size_t mi = 0; mi < m.meshes.size(); ++mi) {
     for (size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
@@ -405,7 +453,7 @@ std::string aliasing_refusal(const tinygltf::Model& m, const std::vector<Element
         view_used[static_cast<size_t>(v)] = 1;
         size_t buffer = 0, begin = 0, len = 0;
         if (!view_range(v, buffer, begin, len)) continue;
-        if (const size_t hit = marks.first_marked(buffer, begin, len); hit != SIZE_MAX)
+        if (const size_t hit = marks.first_shared(buffer, begin, len, len, 1); hit != SIZE_MAX)
           return message("the sparse data of " + what, buffer, hit);
       }
     }
@@ -421,14 +469,9 @@ std::string aliasing_refusal(const tinygltf::Model& m, const std::vector<Element
     const size_t stride = bv.byteStride == 0 ? elem : bv.byteStride;
     const size_t base = bv.byteOffset + acc.byteOffset;
     const size_t buffer = static_cast<size_t>(bv.buffer);
-    if (stride == elem) {
-      if (const size_t hit = marks.first_marked(buffer, base, acc.count * elem); hit != SIZE_MAX)
-        return message(what, buffer, hit);
-      continue;
-    }
-    for (size_t i = 0; i < acc.count; ++i)
-      if (const size_t hit = marks.first_marked(buffer, base + i * stride, elem); hit != SIZE_MAX)
-        return message(what, buffer, hit);
+    if (const size_t hit = marks.first_shared(buffer, base, stride, elem, acc.count);
+        hit != SIZE_MAX)
+      return message(what, buffer, hit);
   }
   for (size_t v = 0; v < m.bufferViews.size(); ++v) {
     if (view_used[v]) continue;
@@ -438,7 +481,7 @@ std::string aliasing_refusal(const tinygltf::Model& m, const std::vector<Element
     for (size_t i = 0; i < m.images.size(); ++i)
       if (m.images[i].bufferView == static_cast<int>(v))
         what += " (image " + std::to_string(i) + ")";
-    if (const size_t hit = marks.first_marked(buffer, begin, len); hit != SIZE_MAX)
+    if (const size_t hit = marks.first_shared(buffer, begin, len, len, 1); hit != SIZE_MAX)
       return message(what, buffer, hit);
   }
   return {};

@@ -130,7 +130,7 @@ Result<MeshFileState> load_obj(const fs::path& path, std::vector<uint8_t> bytes,
   const size_t n = bytes.size();
   Mesh& mesh = state.mesh;
   // An OBJ is text: a NUL byte means binary data (or a file that is not an OBJ at all).
-  if (const void* nul = std::memchr(d, 0, n); nul != nullptr)
+  if (const void* nul = n > 0 ? std::memchr(d, 0, n) : nullptr; nul != nullptr)
     return Error{Status::kParseError, file_prefix(path) + "byte " +
                                           std::to_string(static_cast<const char*>(nul) - d) +
                                           " is a NUL: this is binary data, not an OBJ text file"};

@@ -27,7 +27,8 @@ class BitWriter {
   void put(uint64_t value, unsigned bits) {
     for (unsigned i = 0; i < bits; ++i) {
       if ((pos_ & 7) == 0) bytes_.push_back(0);
-      if ((value >> i) & 1) bytes_.back() = static_cast<uint8_t>(bytes_.back() | (1u << (pos_ & 7)));
+      if ((value >> i) & 1)
+        bytes_.back() = static_cast<uint8_t>(bytes_.back() | (1u << (pos_ & 7)));
       ++pos_;
     }
   }
@@ -104,8 +105,8 @@ std::string fmt(double v) {
 // Coordinates: 16-bit fixed point over [c - S, c + S] per axis, S = largest extent of the frame.
 struct Frame {
   double lo[3];
-  double span;  // S
-  double step;  // 2S / 65535
+  double span;     // S
+  double step;     // 2S / 65535
   uint16_t check;  // fracture_frame_check() of the box
 };
 
@@ -114,10 +115,12 @@ Result<Frame> make_frame(const BoundingBox& box) {
   double s = 0;
   for (size_t k = 0; k < 3; ++k) {
     if (!std::isfinite(box.min[k]) || !std::isfinite(box.max[k]) || box.max[k] < box.min[k])
-      return Result<Frame>(Status::kInvalidArgument, "frame: the bounding box is empty or not finite");
+      return Result<Frame>(Status::kInvalidArgument,
+                           "frame: the bounding box is empty or not finite");
     s = std::max(s, double(box.max[k]) - double(box.min[k]));
   }
-  if (!(s > 0)) return Result<Frame>(Status::kInvalidArgument, "frame: the bounding box has zero size");
+  if (!(s > 0))
+    return Result<Frame>(Status::kInvalidArgument, "frame: the bounding box has zero size");
   for (size_t k = 0; k < 3; ++k) f.lo[k] = 0.5 * (double(box.min[k]) + double(box.max[k])) - s;
   f.span = s;
   f.step = 2.0 * s / 65535.0;
@@ -127,24 +130,35 @@ Result<Frame> make_frame(const BoundingBox& box) {
 
 constexpr uint32_t kCoordMax = 65535;
 
-float coord_value(const Frame& f, size_t axis, uint32_t q) { return static_cast<float>(f.lo[axis] + q * f.step); }
-// Code of v, or kCoordMax + 1 when v lies outside the record's range.
+float coord_value(const Frame& f, size_t axis, uint32_t q) {
+  return static_cast<float>(f.lo[axis] + q * f.step);
+}
+// Code of v, or kCoordMax + 1 when v lies outside the record's range. A value that a boundary
+// code decodes to is that code, even where float32 rounding put it just outside the range (a frame
+// far from the origin, whose float spacing is coarser than the code step): so every decoded value
+// quantizes back to itself.
 uint32_t coord_code(const Frame& f, size_t axis, float v) {
   const double q = std::nearbyint((double(v) - f.lo[axis]) / f.step);
-  if (!(q >= 0 && q <= kCoordMax)) return kCoordMax + 1;
-  return static_cast<uint32_t>(q);
+  if (q >= 0 && q <= kCoordMax) return static_cast<uint32_t>(q);
+  if (!std::isfinite(q)) return kCoordMax + 1;
+  const uint32_t edge = q < 0 ? 0 : kCoordMax;
+  return coord_value(f, axis, edge) == v ? edge : kCoordMax + 1;
 }
 
 float length_value(const Frame& f, uint32_t q) { return static_cast<float>(q * f.step); }
 uint32_t length_code(const Frame& f, float v) {
   const double q = std::nearbyint(double(v) / f.step);
-  if (!(q >= 0 && q <= kCoordMax)) return kCoordMax + 1;
-  return static_cast<uint32_t>(q);
+  if (q >= 0 && q <= kCoordMax) return static_cast<uint32_t>(q);
+  if (!std::isfinite(q)) return kCoordMax + 1;
+  const uint32_t edge = q < 0 ? 0 : kCoordMax;
+  return length_value(f, edge) == v ? edge : kCoordMax + 1;
 }
 
 // Strength: q in [-2047, 2047] stored as q + 2047 in 12 bits; value q * S / 2047.
 constexpr int32_t kStrengthMax = 2047;
-float strength_value(const Frame& f, int32_t q) { return static_cast<float>(q * f.span / kStrengthMax); }
+float strength_value(const Frame& f, int32_t q) {
+  return static_cast<float>(q * f.span / kStrengthMax);
+}
 int32_t strength_code(const Frame& f, float v, bool* ok) {
   const double q = std::nearbyint(double(v) / f.span * kStrengthMax);
   *ok = q >= -kStrengthMax && q <= kStrengthMax;
@@ -199,9 +213,13 @@ constexpr unsigned kNoiseDegBits = 10;
 constexpr unsigned kVolumeDegBits = 12;
 
 float lac_value(uint32_t q) { return static_cast<float>(1.0 + q / 64.0); }
-uint32_t lac_code(float v) { return static_cast<uint32_t>(std::clamp(std::nearbyint((double(v) - 1.0) * 64.0), 0.0, 192.0)); }
+uint32_t lac_code(float v) {
+  return static_cast<uint32_t>(std::clamp(std::nearbyint((double(v) - 1.0) * 64.0), 0.0, 192.0));
+}
 float gain_value(uint32_t q) { return static_cast<float>(q / 128.0); }
-uint32_t gain_code(float v) { return static_cast<uint32_t>(std::clamp(std::nearbyint(double(v) * 128.0), 0.0, 128.0)); }
+uint32_t gain_code(float v) {
+  return static_cast<uint32_t>(std::clamp(std::nearbyint(double(v) * 128.0), 0.0, 128.0));
+}
 
 // ---------------------------------------------------------------------------------------------
 // Quantization (the recipe as the record stores it).
@@ -223,10 +241,13 @@ NoiseNode quantize_node(const NoiseNode& n) {
       for (size_t k = 0; k < 3; ++k) q.p[k] = smf(n.p[k]);
       break;
     case NoiseOp::kRotate:
-      for (size_t k = 0; k < 3; ++k) q.p[k] = deg_value(deg_code(n.p[k], kNoiseDegBits), kNoiseDegBits);
+      for (size_t k = 0; k < 3; ++k)
+        q.p[k] = deg_value(deg_code(n.p[k], kNoiseDegBits), kNoiseDegBits);
       break;
     case NoiseOp::kWarp:
-    case NoiseOp::kConstant: q.p[0] = smf(n.p[0]); break;
+    case NoiseOp::kConstant:
+      q.p[0] = smf(n.p[0]);
+      break;
     case NoiseOp::kClamp:
       q.p[0] = smf(n.p[0]);
       q.p[1] = smf(n.p[1]);
@@ -234,16 +255,17 @@ NoiseNode quantize_node(const NoiseNode& n) {
     case NoiseOp::kRemap:
       for (size_t k = 0; k < 4; ++k) q.p[k] = smf(n.p[k]);
       break;
-    default: break;
+    default:
+      break;
   }
   return q;
 }
 
 Result<void> range_error(const std::string& path, double v, const Frame& f, double lo, double hi) {
   return Result<void>(Status::kInvalidArgument,
-                      path + ": " + fmt(v) + " is outside the record's range [" + fmt(lo) + ", " + fmt(hi) +
-                          "] for this mesh (cutters may reach one bounding-box size (" + fmt(f.span) +
-                          ") beyond the mesh's centre box; bring it closer)");
+                      path + ": " + fmt(v) + " is outside the record's range [" + fmt(lo) + ", " +
+                          fmt(hi) + "] for this mesh (cutters may reach one bounding-box size (" +
+                          fmt(f.span) + ") beyond the mesh's centre box; bring it closer)");
 }
 
 Result<void> quantize_point(const Frame& f, Vec3f& p, const std::string& path) {
@@ -251,7 +273,8 @@ Result<void> quantize_point(const Frame& f, Vec3f& p, const std::string& path) {
   for (size_t k = 0; k < 3; ++k) {
     const uint32_t q = coord_code(f, k, p[k]);
     if (q > kCoordMax)
-      return range_error(path + "[" + std::to_string(k) + "]", p[k], f, f.lo[k], f.lo[k] + 2 * f.span);
+      return range_error(path + "[" + std::to_string(k) + "]", p[k], f, f.lo[k],
+                         f.lo[k] + 2 * f.span);
     out[k] = coord_value(f, k, q);
   }
   p = {out[0], out[1], out[2]};
@@ -283,7 +306,9 @@ Result<Recipe> quantize_impl(const Recipe& recipe, const Frame& f) {
     PlaneCutter& p = q.planes[i];
     const std::string path = "planes[" + std::to_string(i) + "]";
     for (size_t c = 0; c < 4; ++c)
-      if (auto r = quantize_point(f, p.corners[c], path + ".corners[" + std::to_string(c) + "]"); !r) return r.error();
+      if (auto r = quantize_point(f, p.corners[c], path + ".corners[" + std::to_string(c) + "]");
+          !r)
+        return r.error();
     if (p.noise >= 0)
       if (auto r = quantize_strength(f, p.strength, path + ".strength"); !r) return r.error();
   }
@@ -291,11 +316,14 @@ Result<Recipe> quantize_impl(const Recipe& recipe, const Frame& f) {
     CylinderCutter& c = q.cylinders[i];
     const std::string path = "cylinders[" + std::to_string(i) + "]";
     for (size_t k = 0; k < 2; ++k)
-      if (auto r = quantize_point(f, c.centers[k], path + ".centers[" + std::to_string(k) + "]"); !r) return r.error();
+      if (auto r = quantize_point(f, c.centers[k], path + ".centers[" + std::to_string(k) + "]");
+          !r)
+        return r.error();
     for (size_t k = 0; k < 2; ++k) {
       const uint32_t code = length_code(f, c.radii[k]);
       if (code > kCoordMax)
-        return range_error(path + ".radii[" + std::to_string(k) + "]", c.radii[k], f, 0, 2 * f.span).error();
+        return range_error(path + ".radii[" + std::to_string(k) + "]", c.radii[k], f, 0, 2 * f.span)
+            .error();
       c.radii[k] = length_value(f, code);
     }
     if (c.noise >= 0)
@@ -310,12 +338,14 @@ Result<Recipe> quantize_impl(const Recipe& recipe, const Frame& f) {
     if (code > kCoordMax) return range_error(path + ".scale", v.scale, f, 0, 2 * f.span).error();
     v.scale = length_value(f, std::max<uint32_t>(code, 1));
     float rot[3];
-    for (size_t k = 0; k < 3; ++k) rot[k] = deg_value(deg_code(v.rotation[k], kVolumeDegBits), kVolumeDegBits);
+    for (size_t k = 0; k < 3; ++k)
+      rot[k] = deg_value(deg_code(v.rotation[k], kVolumeDegBits), kVolumeDegBits);
     v.rotation = {rot[0], rot[1], rot[2]};
   }
   // Rounding can make a valid recipe degenerate (caps closer than one step, remap range empty).
   if (auto r = validate_recipe(q); !r)
-    return Error{Status::kInvalidArgument, r.error().message + " after quantization to the record's precision"};
+    return Error{Status::kInvalidArgument,
+                 r.error().message + " after quantization to the record's precision"};
   return q;
 }
 
@@ -327,7 +357,8 @@ struct Marks {
   uint64_t header_end = 0, start_cutters = 0;
 };
 
-void put_noise_ref(BitWriter& w, const Frame& f, size_t noise_count, int32_t noise, float strength) {
+void put_noise_ref(BitWriter& w, const Frame& f, size_t noise_count, int32_t noise,
+                   float strength) {
   if (noise_count == 0) return;
   w.flag(noise >= 0);
   if (noise < 0) return;
@@ -356,7 +387,9 @@ void put_node(BitWriter& w, const NoiseNode& n, size_t i) {
     case NoiseOp::kSimplex:
     case NoiseOp::kValue:
     case NoiseOp::kWorleyF1:
-    case NoiseOp::kWorleyF2F1: w.eg(n.seed); break;
+    case NoiseOp::kWorleyF2F1:
+      w.eg(n.seed);
+      break;
     case NoiseOp::kFbm:
     case NoiseOp::kRidged:
     case NoiseOp::kBillow: {
@@ -370,7 +403,8 @@ void put_node(BitWriter& w, const NoiseNode& n, size_t i) {
       break;
     }
     case NoiseOp::kScale: {
-      const uint32_t c[3] = {mf_code(n.p[0], false), mf_code(n.p[1], false), mf_code(n.p[2], false)};
+      const uint32_t c[3] = {mf_code(n.p[0], false), mf_code(n.p[1], false),
+                             mf_code(n.p[2], false)};
       const bool uniform = c[0] == c[1] && c[1] == c[2];
       w.flag(uniform);
       for (int k = 0; k < (uniform ? 1 : 3); ++k) w.put(c[k], mf_bits(false));
@@ -387,7 +421,9 @@ void put_node(BitWriter& w, const NoiseNode& n, size_t i) {
       }
       break;
     case NoiseOp::kWarp:
-    case NoiseOp::kConstant: smf(n.p[0]); break;
+    case NoiseOp::kConstant:
+      smf(n.p[0]);
+      break;
     case NoiseOp::kClamp:
       smf_or_default(n.p[0], -1.0f);
       smf_or_default(n.p[1], 1.0f);
@@ -397,7 +433,8 @@ void put_node(BitWriter& w, const NoiseNode& n, size_t i) {
       for (size_t k = 0; k < 4; ++k) smf_or_default(n.p[k], kDef[k]);
       break;
     }
-    default: break;
+    default:
+      break;
   }
 }
 
@@ -487,8 +524,8 @@ class Decoder {
       if (!ok()) return err(std::string("the ") + kWhat[k] + " count");
       const uint64_t limit = k == 0 ? kMaxRecordNoises : kMaxRecordCutters;
       if (counts[k] > limit)
-        return malformed(std::string(kWhat[k]) + ": count " + std::to_string(counts[k]) + " exceeds the limit of " +
-                         std::to_string(limit));
+        return malformed(std::string(kWhat[k]) + ": count " + std::to_string(counts[k]) +
+                         " exceeds the limit of " + std::to_string(limit));
     }
     const size_t nn = static_cast<size_t>(counts[0]);
     if (counts[3] > 0 && nn == 0) return malformed("volumes: a volume cut without any noise");
@@ -498,11 +535,13 @@ class Decoder {
       const uint64_t count = r_.eg() + 1;
       if (!ok()) return err(path + " node count");
       if (count > kMaxNoiseNodes)
-        return malformed(path + ": " + std::to_string(count) + " nodes, more than " + std::to_string(kMaxNoiseNodes));
+        return malformed(path + ": " + std::to_string(count) + " nodes, more than " +
+                         std::to_string(kMaxNoiseNodes));
       NoiseGraph& graph = out.noises[g];
       graph.nodes.resize(static_cast<size_t>(count));
       for (size_t i = 0; i < graph.nodes.size(); ++i)
-        if (auto r = node(graph.nodes[i], i, path + " node " + std::to_string(i)); !r) return r.error();
+        if (auto r = node(graph.nodes[i], i, path + " node " + std::to_string(i)); !r)
+          return r.error();
       if (auto r = validate_noise_graph(graph, path); !r) return malformed(r.error().message);
     }
     out.planes.resize(static_cast<size_t>(counts[1]));
@@ -512,7 +551,8 @@ class Decoder {
       for (Vec3f& c : p.corners) point(c);
       const uint64_t quality = r_.eg() + 1;
       if (!ok()) return err(path);
-      if (quality > 1024) return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 1024");
+      if (quality > 1024)
+        return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 1024");
       p.quality = static_cast<uint32_t>(quality);
       if (auto r = noise_ref(nn, p.noise, p.strength, path); !r) return r.error();
     }
@@ -526,7 +566,8 @@ class Decoder {
       c.radii[1] = length_value(f_, static_cast<uint32_t>(r_.get(16)));
       const uint64_t quality = r_.eg() + 3;
       if (!ok()) return err(path);
-      if (quality > 4096) return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 4096");
+      if (quality > 4096)
+        return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 4096");
       c.quality = static_cast<uint32_t>(quality);
       if (auto r = noise_ref(nn, c.noise, c.strength, path); !r) return r.error();
     }
@@ -541,10 +582,13 @@ class Decoder {
       const uint32_t scale = static_cast<uint32_t>(r_.get(16));
       float rot[3];
       for (size_t k = 0; k < 3; ++k)
-        rot[k] = deg_value(r_.flag() ? 2048u : static_cast<uint32_t>(r_.get(kVolumeDegBits)), kVolumeDegBits);
+        rot[k] = deg_value(r_.flag() ? 2048u : static_cast<uint32_t>(r_.get(kVolumeDegBits)),
+                           kVolumeDegBits);
       if (!ok()) return err(path);
-      if (noise >= nn) return malformed(path + ".noise: index " + std::to_string(noise) + " out of range");
-      if (quality > 256) return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 256");
+      if (noise >= nn)
+        return malformed(path + ".noise: index " + std::to_string(noise) + " out of range");
+      if (quality > 256)
+        return malformed(path + ".quality: " + std::to_string(quality) + " exceeds 256");
       if (scale == 0) return malformed(path + ".scale: 0");
       v.noise = static_cast<int32_t>(noise);
       v.quality = static_cast<uint32_t>(quality);
@@ -554,11 +598,13 @@ class Decoder {
     // Every bit up to the end of the last byte was either read or must be zero padding.
     const uint64_t used_bytes = (r_.pos() + 7) / 8;
     if (r_.total() / 8 > used_bytes)
-      return Error{Status::kTrailingData, "fracture record: " + std::to_string(r_.total() / 8 - used_bytes) +
-                                              " bytes after the last field (the record length is wrong)"};
+      return Error{Status::kTrailingData,
+                   "fracture record: " + std::to_string(r_.total() / 8 - used_bytes) +
+                       " bytes after the last field (the record length is wrong)"};
     const unsigned pad = static_cast<unsigned>(used_bytes * 8 - r_.pos());
     if (r_.get(pad) != 0)
-      return Error{Status::kTrailingData, "fracture record: non-zero padding bits after the last field"};
+      return Error{Status::kTrailingData,
+                   "fracture record: non-zero padding bits after the last field"};
     if (auto r = validate_recipe(out); !r) return malformed(r.error().message);
     return out;
   }
@@ -566,7 +612,8 @@ class Decoder {
  private:
   bool ok() const { return !r_.truncated() && !r_.bad(); }
   Error truncated(const std::string& where) {
-    return {Status::kTruncated, "fracture record: truncated in " + where + " (the record is incomplete)"};
+    return {Status::kTruncated,
+            "fracture record: truncated in " + where + " (the record is incomplete)"};
   }
   Error malformed(const std::string& what) {
     if (r_.truncated()) return truncated(what);
@@ -591,8 +638,10 @@ class Decoder {
     const uint64_t index = r_.get(bits_for(nn));
     const uint64_t s = r_.get(12);
     if (!ok()) return err(path);
-    if (index >= nn) return malformed(path + ".noise: index " + std::to_string(index) + " out of range");
-    if (s > 2 * kStrengthMax) return malformed(path + ".strength: code " + std::to_string(s) + " out of range");
+    if (index >= nn)
+      return malformed(path + ".noise: index " + std::to_string(index) + " out of range");
+    if (s > 2 * kStrengthMax)
+      return malformed(path + ".strength: code " + std::to_string(s) + " out of range");
     noise = static_cast<int32_t>(index);
     strength = strength_value(f_, static_cast<int32_t>(s) - kStrengthMax);
     return {};
@@ -634,8 +683,10 @@ class Decoder {
         const uint32_t lac = r_.flag() ? 64u : static_cast<uint32_t>(r_.get(8));
         const uint32_t gain = r_.flag() ? 64u : static_cast<uint32_t>(r_.get(8));
         if (!ok()) return err(path);
-        if (lac > 192) return malformed(path + ": lacunarity code " + std::to_string(lac) + " out of range");
-        if (gain > 128) return malformed(path + ": gain code " + std::to_string(gain) + " out of range");
+        if (lac > 192)
+          return malformed(path + ": lacunarity code " + std::to_string(lac) + " out of range");
+        if (gain > 128)
+          return malformed(path + ": gain code " + std::to_string(gain) + " out of range");
         n.p[0] = lac_value(lac);
         n.p[1] = gain_value(gain);
         break;
@@ -658,10 +709,13 @@ class Decoder {
         break;
       case NoiseOp::kRotate:
         for (size_t k = 0; k < 3; ++k)
-          n.p[k] = deg_value(r_.flag() ? 512u : static_cast<uint32_t>(r_.get(kNoiseDegBits)), kNoiseDegBits);
+          n.p[k] = deg_value(r_.flag() ? 512u : static_cast<uint32_t>(r_.get(kNoiseDegBits)),
+                             kNoiseDegBits);
         break;
       case NoiseOp::kWarp:
-      case NoiseOp::kConstant: n.p[0] = smf(); break;
+      case NoiseOp::kConstant:
+        n.p[0] = smf();
+        break;
       case NoiseOp::kClamp:
         n.p[0] = smf_or(-1.0f);
         n.p[1] = smf_or(1.0f);
@@ -671,7 +725,8 @@ class Decoder {
         for (size_t k = 0; k < 4; ++k) n.p[k] = smf_or(kDef[k]);
         break;
       }
-      default: break;
+      default:
+        break;
     }
     if (!ok()) return err(path);
     return {};
@@ -713,30 +768,50 @@ std::string text(const std::vector<NoiseNode>& nodes, size_t i, const std::strin
   auto a = [&](const std::string& dom) { return text(nodes, n.a, dom); };
   auto b = [&](const std::string& dom) { return text(nodes, n.b, dom); };
   switch (n.op) {
-    case NoiseOp::kPerlin: return "perlin(" + d + seed + ")";
-    case NoiseOp::kSimplex: return "simplex(" + d + seed + ")";
-    case NoiseOp::kValue: return "value(" + d + seed + ")";
-    case NoiseOp::kWorleyF1: return "worley(" + d + seed + ")";
-    case NoiseOp::kWorleyF2F1: return "worley2(" + d + seed + ")";
-    case NoiseOp::kLength: return "length(" + d + ")";
+    case NoiseOp::kPerlin:
+      return "perlin(" + d + seed + ")";
+    case NoiseOp::kSimplex:
+      return "simplex(" + d + seed + ")";
+    case NoiseOp::kValue:
+      return "value(" + d + seed + ")";
+    case NoiseOp::kWorleyF1:
+      return "worley(" + d + seed + ")";
+    case NoiseOp::kWorleyF2F1:
+      return "worley2(" + d + seed + ")";
+    case NoiseOp::kLength:
+      return "length(" + d + ")";
     case NoiseOp::kFbm:
     case NoiseOp::kRidged:
     case NoiseOp::kBillow: {
-      const char* f = n.op == NoiseOp::kFbm ? "fbm(" : n.op == NoiseOp::kRidged ? "ridged(" : "billow(";
+      const char* f = n.op == NoiseOp::kFbm      ? "fbm("
+                      : n.op == NoiseOp::kRidged ? "ridged("
+                                                 : "billow(";
       return f + a(d) + args({float(n.octaves), n.p[0], n.p[1]}, {4, 2, 0.5f}) + ")";
     }
-    case NoiseOp::kScale: return a(d + "*" + vec3(n.p));
-    case NoiseOp::kOffset: return a("(" + d + "+vec3(" + num(n.p[0]) + "," + num(n.p[1]) + "," + num(n.p[2]) + "))");
-    case NoiseOp::kRotate: return a("rot(" + d + "," + num(n.p[0]) + args({n.p[1], n.p[2]}, {0, 0}) + ")");
-    case NoiseOp::kWarp: return a("warp(" + d + "," + b(d) + "," + num(n.p[0]) + ")");
-    case NoiseOp::kAdd: return "(" + a(d) + "+" + b(d) + ")";
-    case NoiseOp::kMultiply: return "(" + a(d) + "*" + b(d) + ")";
-    case NoiseOp::kMin: return "min(" + a(d) + "," + b(d) + ")";
-    case NoiseOp::kMax: return "max(" + a(d) + "," + b(d) + ")";
-    case NoiseOp::kAbs: return "abs(" + a(d) + ")";
-    case NoiseOp::kClamp: return "clamp(" + a(d) + args({n.p[0], n.p[1]}, {-1, 1}) + ")";
-    case NoiseOp::kRemap: return "remap(" + a(d) + args({n.p[0], n.p[1], n.p[2], n.p[3]}, {-1, 1, 0, 1}) + ")";
-    case NoiseOp::kConstant: return num(n.p[0]);
+    case NoiseOp::kScale:
+      return a(d + "*" + vec3(n.p));
+    case NoiseOp::kOffset:
+      return a("(" + d + "+vec3(" + num(n.p[0]) + "," + num(n.p[1]) + "," + num(n.p[2]) + "))");
+    case NoiseOp::kRotate:
+      return a("rot(" + d + "," + num(n.p[0]) + args({n.p[1], n.p[2]}, {0, 0}) + ")");
+    case NoiseOp::kWarp:
+      return a("warp(" + d + "," + b(d) + "," + num(n.p[0]) + ")");
+    case NoiseOp::kAdd:
+      return "(" + a(d) + "+" + b(d) + ")";
+    case NoiseOp::kMultiply:
+      return "(" + a(d) + "*" + b(d) + ")";
+    case NoiseOp::kMin:
+      return "min(" + a(d) + "," + b(d) + ")";
+    case NoiseOp::kMax:
+      return "max(" + a(d) + "," + b(d) + ")";
+    case NoiseOp::kAbs:
+      return "abs(" + a(d) + ")";
+    case NoiseOp::kClamp:
+      return "clamp(" + a(d) + args({n.p[0], n.p[1]}, {-1, 1}) + ")";
+    case NoiseOp::kRemap:
+      return "remap(" + a(d) + args({n.p[0], n.p[1], n.p[2], n.p[3]}, {-1, 1, 0, 1}) + ")";
+    case NoiseOp::kConstant:
+      return num(n.p[0]);
   }
   return "";
 }
@@ -825,7 +900,8 @@ Result<BitReport> bit_report(const Recipe& recipe, const BoundingBox& frame) {
   for (size_t i = 0; i < recipe.noises.size(); ++i) {
     expr[i] = paper_noise_expression(recipe.noises[i]);
     if (expr[i].empty())
-      return Error{Status::kInvalidArgument, "noises[" + std::to_string(i) + "]: too many shared nodes to spell out"};
+      return Error{Status::kInvalidArgument,
+                   "noises[" + std::to_string(i) + "]: too many shared nodes to spell out"};
   }
   constexpr uint64_t kPaperHeader = 20, kPaperPlane = 225, kPaperCylinder = 161, kPaperNoise = 10,
                      kPaperVolume = 329, kPaperPerChar = 6;
@@ -841,16 +917,17 @@ Result<BitReport> bit_report(const Recipe& recipe, const BoundingBox& frame) {
     if (noise < 0) return 0;
     return kPaperPerChar * expr[static_cast<size_t>(noise)].size() + extra;
   };
-  for (size_t i = 0; i < m.noise_end.size(); ++i) add("noises[" + std::to_string(i) + "]", m.noise_end[i], 0, "");
+  for (size_t i = 0; i < m.noise_end.size(); ++i)
+    add("noises[" + std::to_string(i) + "]", m.noise_end[i], 0, "");
   for (size_t i = 0; i < m.plane_end.size(); ++i) {
     const int32_t n = recipe.planes[i].noise;
-    add("planes[" + std::to_string(i) + "]", m.plane_end[i], kPaperPlane + noise_paper(n, kPaperNoise),
-        n >= 0 ? expr[static_cast<size_t>(n)] : "");
+    add("planes[" + std::to_string(i) + "]", m.plane_end[i],
+        kPaperPlane + noise_paper(n, kPaperNoise), n >= 0 ? expr[static_cast<size_t>(n)] : "");
   }
   for (size_t i = 0; i < m.cylinder_end.size(); ++i) {
     const int32_t n = recipe.cylinders[i].noise;
-    add("cylinders[" + std::to_string(i) + "]", m.cylinder_end[i], kPaperCylinder + noise_paper(n, kPaperNoise),
-        n >= 0 ? expr[static_cast<size_t>(n)] : "");
+    add("cylinders[" + std::to_string(i) + "]", m.cylinder_end[i],
+        kPaperCylinder + noise_paper(n, kPaperNoise), n >= 0 ? expr[static_cast<size_t>(n)] : "");
   }
   for (size_t i = 0; i < m.volume_end.size(); ++i) {
     const int32_t n = recipe.volumes[i].noise;

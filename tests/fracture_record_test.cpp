@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <random>
 
@@ -59,8 +60,8 @@ class RandomRecipes {
     const int n = static_cast<int>(r.noises.size());
     for (int i = pick(0, 3); i > 0; --i) {
       PlaneCutter p;
-      p.corners = {Vec3f{-1.5f, real(-1, 1), -1.5f}, Vec3f{1.5f, real(-1, 1), -1.5f}, Vec3f{1.5f, real(-1, 1), 1.5f},
-                   Vec3f{-1.5f, real(-1, 1), 1.5f}};
+      p.corners = {Vec3f{-1.5f, real(-1, 1), -1.5f}, Vec3f{1.5f, real(-1, 1), -1.5f},
+                   Vec3f{1.5f, real(-1, 1), 1.5f}, Vec3f{-1.5f, real(-1, 1), 1.5f}};
       p.quality = static_cast<uint32_t>(pick(1, pick(0, 3) == 0 ? 1024 : 256));
       if (n > 0 && coin()) {
         p.noise = pick(0, n - 1);
@@ -88,7 +89,8 @@ class RandomRecipes {
         v.threshold = real(-2, 2);
         v.position = {real(-1, 1), real(-1, 1), real(-1, 1)};
         v.scale = real(0.01f, 1.5f);
-        v.rotation = {coin() ? 0.0f : real(-360, 360), real(-180, 180), coin() ? 0.0f : real(-90, 90)};
+        v.rotation = {coin() ? 0.0f : real(-360, 360), real(-180, 180),
+                      coin() ? 0.0f : real(-90, 90)};
         r.volumes.push_back(v);
       }
     }
@@ -109,11 +111,16 @@ class RandomRecipes {
     if (arity >= 1) n.a = subtree(g, depth - 1);
     if (arity >= 2) n.b = subtree(g, depth - 1);
     switch (n.op) {
-      case NoiseOp::kPerlin: case NoiseOp::kSimplex: case NoiseOp::kValue:
-      case NoiseOp::kWorleyF1: case NoiseOp::kWorleyF2F1:
+      case NoiseOp::kPerlin:
+      case NoiseOp::kSimplex:
+      case NoiseOp::kValue:
+      case NoiseOp::kWorleyF1:
+      case NoiseOp::kWorleyF2F1:
         n.seed = coin() ? static_cast<uint32_t>(pick(0, 20)) : static_cast<uint32_t>(rng_());
         break;
-      case NoiseOp::kFbm: case NoiseOp::kRidged: case NoiseOp::kBillow:
+      case NoiseOp::kFbm:
+      case NoiseOp::kRidged:
+      case NoiseOp::kBillow:
         n.octaves = coin() ? 4u : static_cast<uint32_t>(pick(1, 6));
         n.p[0] = coin() ? 2.0f : real(1, 4);
         n.p[1] = coin() ? 0.5f : real(0, 1);
@@ -129,17 +136,22 @@ class RandomRecipes {
       case NoiseOp::kRotate:
         for (size_t k = 0; k < 3; ++k) n.p[k] = coin() ? 0.0f : real(-360, 360);
         break;
-      case NoiseOp::kWarp: n.p[0] = real(-2, 2); break;
+      case NoiseOp::kWarp:
+        n.p[0] = real(-2, 2);
+        break;
       case NoiseOp::kClamp:
         n.p[0] = coin() ? -1.0f : real(-3, -0.1f);
         n.p[1] = coin() ? 1.0f : real(0.1f, 3);
         break;
       case NoiseOp::kRemap:
-        n.p = {coin() ? -1.0f : real(-2, -0.5f), coin() ? 1.0f : real(0.5f, 2), coin() ? 0.0f : real(-5, 5),
-               coin() ? 1.0f : real(-5, 5)};
+        n.p = {coin() ? -1.0f : real(-2, -0.5f), coin() ? 1.0f : real(0.5f, 2),
+               coin() ? 0.0f : real(-5, 5), coin() ? 1.0f : real(-5, 5)};
         break;
-      case NoiseOp::kConstant: n.p[0] = coin() ? 0.0f : real(-100, 100); break;
-      default: break;
+      case NoiseOp::kConstant:
+        n.p[0] = coin() ? 0.0f : real(-100, 100);
+        break;
+      default:
+        break;
     }
     g.nodes.push_back(n);
     return static_cast<uint32_t>(g.nodes.size() - 1);
@@ -194,6 +206,53 @@ TEST(FractureRecord, RandomRecipes_RoundTripExactlyAndQuantizeIsIdempotent) {
   EXPECT_GT(tested, 300);
 }
 
+// Found by fuzz_fracture_record: in a frame far from the origin (x ~ 1.02e8, size 9688) float32 is
+// coarser than the code step, and the value of code 0 rounded to just below the range, so the
+// decoded recipe could not be quantized or encoded again. Decoded values must quantize to
+// themselves in every frame.
+TEST(FractureRecord, FarFromTheOrigin_DecodedValuesQuantizeToThemselves) {
+  const std::vector<uint8_t> input = {
+      0x04, 0x00, 0xc3, 0x4c, 0xbf, 0x00, 0x80, 0xbf, 0x04, 0x83, 0x4c, 0x00, 0xbf, 0x04,
+      0xc3, 0x4c, 0x3f, 0x00, 0x80, 0x3f, 0x04, 0xc3, 0x4c, 0x3f, 0x21, 0xb2, 0x02, 0x49,
+      0x83, 0x72, 0x83, 0x72, 0x66, 0x26, 0x33, 0x6f, 0x66, 0x86, 0x99, 0x39, 0x33, 0x6f,
+      0x66, 0x86, 0x41, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x20, 0x99, 0x19, 0x84, 0x51,
+      0x00, 0xb0, 0x99, 0x65, 0x66, 0x06, 0x00, 0xb0, 0x99, 0x85, 0x99, 0x19, 0x00, 0xf0,
+      0xff, 0x93, 0x99, 0x19, 0x00, 0x9b, 0x99, 0x61, 0x66, 0xce, 0xcc, 0x9b, 0x60, 0x61,
+      0x66, 0xce, 0x66, 0xcc, 0xc9, 0x63, 0x9e, 0x99, 0xcc, 0x63, 0x66, 0x06, 0x07, 0x07,
+      0x07, 0x07, 0x6f, 0x66, 0x06, 0xff, 0x13, 0x00, 0x10, 0x84, 0x51, 0x10};
+  BoundingBox frame;
+  std::memcpy(frame.min.data(), input.data(), 12);
+  std::memcpy(frame.max.data(), input.data() + 12, 12);
+  const std::vector<uint8_t> bytes(input.begin() + 24, input.end());
+  const auto r = decode(bytes, frame);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto q = quantize(*r, frame);
+  ASSERT_TRUE(q.ok()) << q.error().message;
+  EXPECT_TRUE(*q == *r);
+  const auto again = encode(*r, frame);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  const auto back = decode(*again, frame);
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(*back == *r);
+  // And every code at the edges of the range, in several far frames.
+  for (const float base : {1.0224e8f, -3.7e7f, 6.5e6f}) {
+    const BoundingBox far{{base, base, base}, {base + 9688, base + 100, base + 5}};
+    for (int edge = 0; edge < 2; ++edge) {
+      Recipe one;
+      PlaneCutter p;
+      const float c = edge == 0 ? base - 9688.0f / 2 : base + 9688.0f * 1.5f;
+      p.corners = {Vec3f{c, base, base}, Vec3f{c, base + 100, base}, Vec3f{c, base + 100, base + 5},
+                   Vec3f{c, base, base + 5}};
+      one.planes.push_back(p);
+      const auto first = quantize(one, far);
+      if (!first.ok()) continue;  // outside: a clear error, tested elsewhere
+      const auto second = quantize(*first, far);
+      ASSERT_TRUE(second.ok()) << second.error().message;
+      EXPECT_TRUE(*second == *first);
+    }
+  }
+}
+
 TEST(FractureRecord, Coordinates_AreWithinTheStatedPrecision) {
   // |error| <= S / 65535 for a frame whose longest side is S (docs/fracture.md).
   const BoundingBox frame{{-0.3f, -1, -0.3f}, {0.3f, 1, 0.3f}};  // the log: S = 2
@@ -225,8 +284,9 @@ TEST(FractureRecord, OutsideTheRecordRange_IsAClearError) {
   const auto e = encode(r, kUnit);
   ASSERT_FALSE(e.ok());
   EXPECT_EQ(e.status(), Status::kInvalidArgument);
-  EXPECT_NE(e.error().message.find("planes[0].corners[3][2]: 3.5 is outside the record's range [-2, 2]"),
-            std::string::npos)
+  EXPECT_NE(
+      e.error().message.find("planes[0].corners[3][2]: 3.5 is outside the record's range [-2, 2]"),
+      std::string::npos)
       << e.error().message;
   EXPECT_FALSE(encode(r, BoundingBox{{0, 0, 0}, {0, 0, 0}}).ok()) << "empty frame";
 }
@@ -254,7 +314,8 @@ TEST(FractureRecord, OnePlaneAndOneCylinder_BeatThePapersFigures) {
   // The paper quotes 241 bits for one plane cut and 177 for one cylinder cut.
   Recipe plane;
   PlaneCutter p;
-  p.corners = {Vec3f{-1.5f, 0.1f, -1.5f}, Vec3f{1.5f, -0.1f, -1.5f}, Vec3f{1.5f, 0.2f, 1.5f}, Vec3f{-1.5f, 0, 1.5f}};
+  p.corners = {Vec3f{-1.5f, 0.1f, -1.5f}, Vec3f{1.5f, -0.1f, -1.5f}, Vec3f{1.5f, 0.2f, 1.5f},
+               Vec3f{-1.5f, 0, 1.5f}};
   p.quality = 32;
   plane.planes.push_back(p);
   const auto rp = bit_report(plane, kUnit);
@@ -283,7 +344,8 @@ TEST(FractureRecord, PaperExpression_IsTheDocumentedText) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(paper_noise_expression(r->noises[0]), "fbm(perlin(p*4,7),5)");
   EXPECT_EQ(paper_noise_expression(r->noises[1]), "remap(length(p),0,1,1,0)+.35");
-  EXPECT_EQ(paper_noise_expression(r->noises[2]), "worley2((rot(p,0,0,45)+vec3(1,0,0))*vec3(2,1,1))");
+  EXPECT_EQ(paper_noise_expression(r->noises[2]),
+            "worley2((rot(p,0,0,45)+vec3(1,0,0))*vec3(2,1,1))");
 }
 
 // Every strict prefix, copied into an allocation of exactly its size, decodes to kTruncated
@@ -331,7 +393,8 @@ TEST(FractureRecord, TrailingBytesAndPadding_AreTrailingData) {
 void set_bits(std::vector<uint8_t>& b, size_t pos, uint32_t value, unsigned bits) {
   for (unsigned i = 0; i < bits; ++i, ++pos) {
     const uint8_t mask = static_cast<uint8_t>(1u << (pos & 7));
-    b[pos >> 3] = static_cast<uint8_t>(((value >> i) & 1) ? (b[pos >> 3] | mask) : (b[pos >> 3] & ~mask));
+    b[pos >> 3] =
+        static_cast<uint8_t>(((value >> i) & 1) ? (b[pos >> 3] | mask) : (b[pos >> 3] & ~mask));
   }
 }
 
@@ -391,7 +454,8 @@ TEST(FractureRecord, GarbledBytes_NeverCrash) {
   for (const auto& s : seeds) {
     for (int i = 0; i < 2000; ++i) {
       auto b = s;
-      for (int k = static_cast<int>(rng() % 3); k >= 0; --k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+      for (int k = static_cast<int>(rng() % 3); k >= 0; --k)
+        b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
       check(b);
     }
   }

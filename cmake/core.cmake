@@ -45,12 +45,19 @@ endif()
 
 # libFuzzer targets (clang only): configure with -DMESHBITS_BUILD_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++.
 if(MESHBITS_BUILD_FUZZ)
-  # A libFuzzer harness with ASan and UBSan, linked with `libs`.
+  # Every target of this build (the libraries the harnesses call into, the seed generator) gets
+  # coverage instrumentation and ASan+UBSan: a harness linked with an uninstrumented library would
+  # see no coverage inside it and no over-read in it. Third-party shared libraries stay
+  # uninstrumented (fuzz_gltf compiles tinygltf's parser into itself: fuzz/tinygltf_impl.cpp).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  # A libFuzzer harness with ASan and UBSan, linked with `libs`; warnings as for every target.
   function(meshbits_add_fuzzer name source)
     add_executable(${name} ${source})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(${name} PRIVATE ${ARGN})
+    target_link_libraries(${name} PRIVATE meshbits_warnings ${ARGN})
   endfunction()
   meshbits_add_fuzzer(fuzz_payload fuzz/fuzz_payload.cpp meshbits_core)
 endif()

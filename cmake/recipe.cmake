@@ -23,3 +23,15 @@ if(MESHBITS_BUILD_TESTS)
     tests/noise_test.cpp tests/recipe_test.cpp tests/fracture_record_test.cpp
     LIBS meshbits_recipe)
 endif()
+
+# libFuzzer targets for the recipe JSON parser and the fracture record decoder (clang only, like
+# fuzz_payload in cmake/core.cmake), and the program that writes every fuzz target's seed corpus
+# from data/ (scripts/test.sh runs it before the fuzzers):
+#   build/fuzz/meshbits_fuzz_seeds data build/fuzz/seeds
+#   build/fuzz/fuzz_recipe_json -max_total_time=30 -max_len=4096 CORPUS_DIR build/fuzz/seeds/fuzz_recipe_json
+if(MESHBITS_BUILD_FUZZ)
+  meshbits_add_fuzzer(fuzz_recipe_json fuzz/fuzz_recipe_json.cpp meshbits_recipe)
+  meshbits_add_fuzzer(fuzz_fracture_record fuzz/fuzz_fracture_record.cpp meshbits_recipe)
+  add_executable(meshbits_fuzz_seeds fuzz/fuzz_seeds.cpp)
+  target_link_libraries(meshbits_fuzz_seeds PRIVATE meshbits_io meshbits_recipe meshbits_warnings)
+endif()

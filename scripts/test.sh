@@ -5,11 +5,25 @@ cd "$(dirname "$0")/.."
 jobs=$(nproc)
 ctest --preset release -j "$jobs"
 ctest --preset asan -j "$jobs"
-# Short libFuzzer runs of the decoders (crashes, over-reads, UB, round-trip violations).
+# Short libFuzzer runs of every decoder and reader (crashes, over-reads, UB, round-trip
+# violations): 25 s each, from the seeds meshbits_fuzz_seeds writes from data/ and the saved
+# reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression fails at
+# once). A crash leaves its input in build/fuzz/artifacts/.
 corpus=$(mktemp -d)
 trap 'rm -rf "$corpus"' EXIT
-for target in fuzz_payload fuzz_ao_record; do
+build/fuzz/meshbits_fuzz_seeds data "$corpus/seeds"
+mkdir -p build/fuzz/artifacts
+for target in fuzz_payload fuzz_ao_record fuzz_gltf fuzz_obj fuzz_recipe_json fuzz_fracture_record; do
+  dirs=("$corpus/$target")
   mkdir -p "$corpus/$target"
-  "build/fuzz/$target" -max_total_time=20 -max_len=4096 -print_final_stats=0 "$corpus/$target" 2>&1 | tail -n 1
-  echo "$target: no crash in 20 s"
+  [ -d "$corpus/seeds/$target" ] && dirs+=("$corpus/seeds/$target")
+  [ -d "fuzz/regressions/$target" ] && dirs+=("fuzz/regressions/$target")
+  if ! "build/fuzz/$target" -max_total_time=25 -max_len=4096 -timeout=10 -print_final_stats=0 \
+      -artifact_prefix="build/fuzz/artifacts/$target-" "${dirs[@]}" >"$corpus/$target.log" 2>&1; then
+    tail -n 40 "$corpus/$target.log"
+    echo "$target: FAILED (input saved in build/fuzz/artifacts/)"
+    exit 1
+  fi
+  tail -n 1 "$corpus/$target.log"
+  echo "$target: no crash in 25 s"
 done

@@ -587,15 +587,21 @@ void put_header(TestBits& w, uint32_t version, const BoundingBox& frame, uint64_
   for (uint64_t n : {noises, planes, cylinders, volumes}) w.eg(n);
 }
 
+// One cylinder record written field by field: c0 (0, -0.75, 0), c1 (0, 0.75, 0), radius 0.15 in the
+// unit frame (lo -1, step 2 * 2 / 65535), at `quality`.
+TestBits cylinder_record(uint32_t version, uint64_t quality) {
+  TestBits w;
+  put_header(w, version, kUnit, 0, 0, 1, 0);
+  for (uint32_t c : {32768u, 20480u, 32768u, 32768u, 45055u, 32768u}) w.put(c, 16);
+  w.put(2458, 16);
+  w.put(2458, 16);
+  w.eg(quality - 3);
+  return w;
+}
+
 TEST(FractureRecord, RecordWithACylinderOfQuality4096_IsRefusedNamingTheLimit) {
   for (uint32_t version : {1u, 2u}) {
-    TestBits w;
-    put_header(w, version, kUnit, 0, 0, 1, 0);
-    // c0 (0, -0.75, 0), c1 (0, 0.75, 0), radius 0.15 in the unit frame (lo -1, step 2 * 2 / 65535).
-    for (uint32_t c : {32768u, 20480u, 32768u, 32768u, 45055u, 32768u}) w.put(c, 16);
-    w.put(2458, 16);
-    w.put(2458, 16);
-    w.eg(4096 - 3);
+    const TestBits w = cylinder_record(version, 4096);
     auto copy = std::make_unique<uint8_t[]>(w.bytes.size());
     std::copy(w.bytes.begin(), w.bytes.end(), copy.get());
     const auto r = decode(std::span<const uint8_t>(copy.get(), w.bytes.size()), kUnit);
@@ -607,13 +613,7 @@ TEST(FractureRecord, RecordWithACylinderOfQuality4096_IsRefusedNamingTheLimit) {
     EXPECT_NE(r.error().message.find("kMaxRecipeTriangles = 4194304"), std::string::npos)
         << r.error().message;
     // The same record at quality 64 decodes (the layout above is right).
-    TestBits ok;
-    put_header(ok, version, kUnit, 0, 0, 1, 0);
-    for (uint32_t c : {32768u, 20480u, 32768u, 32768u, 45055u, 32768u}) ok.put(c, 16);
-    ok.put(2458, 16);
-    ok.put(2458, 16);
-    ok.eg(64 - 3);
-    const auto fine = decode(ok.bytes, kUnit);
+    const auto fine = decode(cylinder_record(version, 64).bytes, kUnit);
     ASSERT_TRUE(fine.ok()) << fine.error().message;
     EXPECT_EQ(fine->cylinders[0].quality, 64u);
   }

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "meshbits/io.hpp"
+#include "testing/files.hpp"
 #include "testing/shared_data.hpp"
 
 namespace fs = std::filesystem;
@@ -16,19 +17,9 @@ using meshbits::testing::TempDir;
 
 namespace {
 
-void write_text(const fs::path& p, std::string_view s) {
-  std::ofstream f(p, std::ios::binary);
-  f.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
-
-std::vector<std::string> entries(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-std::vector<uint8_t> bytes_of(std::string_view s) { return {s.begin(), s.end()}; }
+using meshbits::testing::bytes_of;
+using meshbits::testing::write_text;
+const auto& entries = meshbits::testing::directory_entries;
 
 }  // namespace
 

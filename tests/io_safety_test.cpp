@@ -20,6 +20,7 @@
 #include "io_internal.hpp"
 #include "meshbits/container.hpp"
 #include "meshbits/io.hpp"
+#include "testing/files.hpp"
 #include "testing/point_meshes.hpp"
 #include "testing/shared_data.hpp"
 
@@ -31,24 +32,14 @@ using meshbits::testing::TempDir;
 
 namespace {
 
-void write_bytes(const fs::path& p, std::string_view s) {
-  std::ofstream f(p, std::ios::binary);
-  f.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
+const auto& write_bytes = meshbits::testing::write_text;
+using meshbits::testing::bytes_of;
+const auto& entries = meshbits::testing::directory_entries;
 
 std::string read_text(const fs::path& p) {
   auto b = meshbits::read_file(p);
   return b ? std::string(b->begin(), b->end()) : std::string("<unreadable>");
 }
-
-std::vector<std::string> entries(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-std::vector<uint8_t> bytes_of(std::string_view s) { return {s.begin(), s.end()}; }
 
 // A .gltf with `n` positions (random points) in `bin` (positions at byte 0) and JSON `extra_views`
 // / `extra_accessors` appended to the lists (they may refer to bufferView 0 = the positions).

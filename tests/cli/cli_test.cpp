@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "meshbits/io.hpp"
+#include "testing/files.hpp"
 #include "testing/point_meshes.hpp"
 #include "testing/cli_run.hpp"
 #include "testing/shared_data.hpp"
@@ -29,24 +30,7 @@ using testing::meshbits;
 using testing::quote;
 using testing::slurp;
 
-// A UV sphere with seam duplicates as an OBJ (positions + triangles), written with 9 digits.
-void write_sphere_obj(const fs::path& path, int rings = 24, int segments = 40) {
-  const auto p = testing::seamed_sphere(rings, segments, 1.0f, 0.25f, 0.5f, -0.125f);
-  std::ofstream o(path);
-  o << "# generated sphere\no sphere\n";
-  char buf[128];
-  for (size_t v = 0; v < p.size() / 3; ++v) {
-    std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", double{p[3 * v]}, double{p[3 * v + 1]}, double{p[3 * v + 2]});
-    o << buf;
-  }
-  const int w = segments + 1;
-  for (int i = 0; i < rings; ++i) {
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * w + j + 1, b = a + 1, c = a + w, d = c + 1;
-      o << "f " << a << " " << c << " " << b << "\nf " << b << " " << c << " " << d << "\n";
-    }
-  }
-}
+using testing::write_sphere_obj;
 
 std::vector<uint8_t> random_bytes(size_t n, uint32_t seed) {
   std::mt19937 rng(seed);

@@ -20,6 +20,7 @@
 #include "meshbits/io.hpp"
 #include "meshbits/payload.hpp"
 #include "testing/cli_run.hpp"
+#include "testing/files.hpp"
 #include "testing/point_meshes.hpp"
 #include "testing/shared_data.hpp"
 
@@ -33,39 +34,14 @@ using testing::quote;
 using testing::slurp;
 using testing::TempDir;
 
-void write_text(const fs::path& p, std::string_view s) {
-  std::ofstream f(p, std::ios::binary);
-  f.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
+using testing::write_text;
 
-// A closed UV sphere OBJ (positions with 9 digits, triangles).
-void write_sphere_obj(const fs::path& path, int rings = 16, int segments = 24) {
-  const auto p = testing::seamed_sphere(rings, segments, 1.0f, 0.25f, 0.5f, -0.125f);
-  std::ofstream o(path);
-  char buf[128];
-  for (size_t v = 0; v < p.size() / 3; ++v) {
-    std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", double{p[3 * v]}, double{p[3 * v + 1]},
-                  double{p[3 * v + 2]});
-    o << buf;
-  }
-  const int w = segments + 1;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * w + j + 1, b = a + 1, c = a + w, d = c + 1;
-      o << "f " << a << " " << c << " " << b << "\nf " << b << " " << c << " " << d << "\n";
-    }
-}
-
-std::vector<std::string> entries(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using testing::write_sphere_obj;
+const auto& entries = testing::directory_entries;
 
 // A mesh with an embedded text record `note` = "hello".
 fs::path embedded_obj(const TempDir& dir) {
-  write_sphere_obj(dir / "in.obj");
+  write_sphere_obj(dir / "in.obj", 16, 24);
   const CliRun r = meshbits(
       {"embed", (dir / "in.obj").string(), "-o", (dir / "e.obj").string(), "--text", "hello"});
   EXPECT_EQ(r.code, 0) << r.err;
@@ -126,7 +102,7 @@ TEST(CliSafety, ExtractRefusesItsInputAndWritesSpecialFilesInPlace) {
 // 2. decode --extract-dir never replaces existing files (the input least of all).
 TEST(CliSafety, DecodeExtractDirNeverReplacesExistingFiles) {
   TempDir dir;
-  write_sphere_obj(dir / "in.obj");
+  write_sphere_obj(dir / "in.obj", 16, 24);
   // A record named like the input mesh, extracted into the input's own folder.
   CliRun r = meshbits({"embed", (dir / "in.obj").string(), "-o", (dir / "e.obj").string(), "--text",
                        "evil", "--name", "e.obj"});
@@ -238,13 +214,17 @@ TEST(CliSafety, EmbedRefusesPositionsThatShareBytesWithOtherData) {
   EXPECT_EQ(slurp(dir / "m.bin"), bin);
 }
 
+// data/meshes/sphere.obj with the sphere_plane recipe encoded, written to `out`.
+CliRun encode_sphere_fracture(const fs::path& out) {
+  const fs::path data(MESHBITS_DATA_DIR);
+  return meshbits({"encode-fracture", (data / "meshes" / "sphere.obj").string(),
+                   (data / "recipes" / "sphere_plane.json").string(), "-o", out.string(), "-q"});
+}
+
 // 6. SIGTERM at any moment of a fracture (including the final write) leaves no temporary file.
 TEST(CliSafety, SigtermDuringFractureLeavesNoTemporaryFile) {
   TempDir dir;
-  const fs::path data(MESHBITS_DATA_DIR);
-  CliRun r = meshbits({"encode-fracture", (data / "meshes" / "sphere.obj").string(),
-                       (data / "recipes" / "sphere_plane.json").string(), "-o",
-                       (dir / "enc.obj").string(), "-q"});
+  CliRun r = encode_sphere_fracture(dir / "enc.obj");
   ASSERT_EQ(r.code, 0) << r.err;
   fs::create_directory(dir / "out");
   for (int delay_ms : {5, 30, 60, 100, 150, 250, 400}) {
@@ -270,9 +250,7 @@ TEST(CliSafety, SigtermDuringFractureLeavesNoTemporaryFile) {
 // passes, `fracture` refuses instead of cutting at shifted places.
 TEST(CliSafety, ChangedFractureFrameIsReportedNotCutAtShiftedPlaces) {
   TempDir dir;
-  const fs::path data(MESHBITS_DATA_DIR);
-  CliRun r = meshbits({"encode-fracture", (data / "meshes" / "sphere.obj").string(),
-                       (data / "recipes" / "sphere_plane.json").string(), "-o", (dir / "enc.obj").string(), "-q"});
+  CliRun r = encode_sphere_fracture(dir / "enc.obj");
   ASSERT_EQ(r.code, 0) << r.err;
   auto file = MeshFile::load(dir / "enc.obj");
   ASSERT_TRUE(file);
@@ -280,7 +258,8 @@ TEST(CliSafety, ChangedFractureFrameIsReportedNotCutAtShiftedPlaces) {
   size_t at = 0;
   for (size_t i = 0; i < p.size(); i += 3)
     if (p[i] > p[at]) at = i;
-  // 5% further out, keeping the low 12 mantissa bits (the payload uses at most 10 here) as they were.
+  // 5% further out, keeping the low 12 mantissa bits (the payload uses at most 10 here) as they
+  // were.
   const uint32_t old_bits = std::bit_cast<uint32_t>(p[at]);
   const uint32_t moved = std::bit_cast<uint32_t>(p[at] * 1.05f);
   ASSERT_EQ(old_bits >> 23, moved >> 23) << "same exponent expected for this mesh";
@@ -291,13 +270,14 @@ TEST(CliSafety, ChangedFractureFrameIsReportedNotCutAtShiftedPlaces) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("re-encode"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "f.glb"));
-  EXPECT_EQ(meshbits({"fracture", (dir / "enc.obj").string(), "-o", (dir / "f.glb").string()}).code, 0);
+  EXPECT_EQ(meshbits({"fracture", (dir / "enc.obj").string(), "-o", (dir / "f.glb").string()}).code,
+            0);
 }
 
 // 8. Numeric options out of range are usage errors, never an abort.
 TEST(CliSafety, NumericOptionsOutOfRangeAreUsageErrors) {
   TempDir dir;
-  write_sphere_obj(dir / "in.obj");
+  write_sphere_obj(dir / "in.obj", 16, 24);
   const std::string in = (dir / "in.obj").string(), out = (dir / "o.obj").string();
   for (const std::vector<std::string>& extra : {std::vector<std::string>{"--bias", "1e20"},
                                                 {"--bias", "-1"},
@@ -320,7 +300,7 @@ TEST(CliSafety, NumericOptionsOutOfRangeAreUsageErrors) {
 // 9. Record names that are not UTF-8 (a damaged file) are shown escaped; --json stays valid.
 TEST(CliSafety, NonUtf8RecordNamesAreEscapedInEveryOutput) {
   TempDir dir;
-  write_sphere_obj(dir / "in.obj");
+  write_sphere_obj(dir / "in.obj", 16, 24);
   auto file = MeshFile::load(dir / "in.obj");
   ASSERT_TRUE(file);
   // Written through the core, bypassing validation as a damaged or hostile file would.
@@ -390,7 +370,7 @@ TEST(CliSafety, EveryCommandRefusesWhatInfoRefuses) {
 // 11. embed --file checks the size before reading (a sparse 3 GB file is refused at once).
 TEST(CliSafety, EmbedFileTooLargeIsRefusedBeforeReading) {
   TempDir dir;
-  write_sphere_obj(dir / "in.obj");
+  write_sphere_obj(dir / "in.obj", 16, 24);
   { std::ofstream big(dir / "big.bin", std::ios::binary); }
   fs::resize_file(dir / "big.bin", uintmax_t{3} << 30);
   const auto t0 = std::chrono::steady_clock::now();

@@ -135,10 +135,8 @@ WriteOptions write_options(const std::vector<std::filesystem::path>& inputs,
   return o;
 }
 
-MeshFile::SaveOptions save_options(const MeshFile& file,
-                                   const std::vector<std::filesystem::path>& more_inputs,
+MeshFile::SaveOptions save_options(const std::vector<std::filesystem::path>& more_inputs,
                                    bool overwrite) {
-  (void)file;  // its own files are protected by save() itself
   MeshFile::SaveOptions o;
   o.allow_overwrite_input = overwrite;
   o.replace_other_files = overwrite;

@@ -69,14 +69,15 @@ std::string format_number(double v);
 // True if both name the same existing file.
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
 
-// The output rules of every command that writes (docs/cli.md "Outputs"): no input is ever
-// written (compared by inode, so links and other spellings are caught); an existing file the user
-// did not name (a sidecar, an extracted record) is replaced only with --overwrite; devices and
+// The output rules of every command that writes (docs/cli.md "Inputs and outputs"): no input is
+// ever written (compared by inode, so links and other spellings are caught); an existing file the
+// user did not name (a sidecar, an extracted record) is replaced only with --overwrite; devices and
 // FIFOs are opened and written, never replaced. `inputs`: every file the command read.
 WriteOptions write_options(const std::vector<std::filesystem::path>& inputs,
                            bool replace_existing = true);
-MeshFile::SaveOptions save_options(const MeshFile& file,
-                                   const std::vector<std::filesystem::path>& more_inputs,
+// The SaveOptions of those rules: `more_inputs` (besides the mesh's own files) are protected;
+// `overwrite` lets -o replace the mesh and a sidecar replace an existing file.
+MeshFile::SaveOptions save_options(const std::vector<std::filesystem::path>& more_inputs,
                                    bool overwrite);
 // Before any work: if `out` is one of `inputs`, prints the refusal and returns its exit code.
 // `overwrite_hint`: the command has --overwrite (which lets -o name the mesh input only).

@@ -234,7 +234,7 @@ int run_encode_ao(EncodeAoArgs a) {
   // Once the atomic save has begun it completes (milliseconds); an interrupt after this point is
   // ignored.
   const auto t_save = Clock::now();
-  if (Result<void> saved = file->save(a.output, save_options(*file, {}, a.overwrite)); !saved) {
+  if (Result<void> saved = file->save(a.output, save_options({}, a.overwrite)); !saved) {
     return fail(a.output, saved.error());
   }
   const double save_ms = ms_since(t_save);

@@ -222,7 +222,7 @@ int run_decode(const DecodeArgs& a) {
     const bool obj = file->format() == FileFormat::kObj;
     Result<void> w =
         save_with_vertex_colors(*file, a.output, rgb, obj ? std::span<const float>() : per_vertex,
-                                save_options(*file, {}, a.overwrite));
+                                save_options({}, a.overwrite));
     if (!w) return fail(a.output, w.error());
   }
 

@@ -99,7 +99,7 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
     }
     return fail(a.input, rep.error(), hint);
   }
-  const MeshFile::SaveOptions so = save_options(*file, other_inputs, a.overwrite);
+  const MeshFile::SaveOptions so = save_options(other_inputs, a.overwrite);
   if (Result<void> saved = file->save(a.output, so); !saved.ok()) {
     return fail(a.output, saved.error());
   }

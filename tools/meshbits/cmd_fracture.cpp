@@ -154,8 +154,7 @@ int run_encode(const EncodeArgs& a) {
   const double cutters_ms = ms_since(t0);
   if (!cutters) return fail_data(a.recipe, cutters.error());
 
-  if (Result<void> saved = file->save(a.output, save_options(*file, {a.recipe}, a.overwrite));
-      !saved)
+  if (Result<void> saved = file->save(a.output, save_options({a.recipe}, a.overwrite)); !saved)
     return fail(a.output, saved.error());
 
   if (a.json) {
@@ -423,7 +422,8 @@ std::string describe_fracture_record(const Record& record, const Reservoir& rese
   return describe_recipe(*r) + ", " + std::to_string(8 * record.body.size()) + " bits" +
          (fracture_record_has_frame_check(record.body)
               ? ""
-              : ", frame unchecked (a version 1 record: re-encode it to detect edits of the bounding box)");
+              : ", frame unchecked (a version 1 record: re-encode it to detect edits of the "
+                "bounding box)");
 }
 
 void add_encode_fracture(CLI::App& app, Commands& out) {

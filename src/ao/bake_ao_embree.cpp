@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "meshbits/ao/bake_ao.hpp"
+#include "meshbits/core/bit_cast.hpp"
 
 namespace meshbits {
 namespace {
@@ -85,8 +86,8 @@ struct PositionKeyHash {
 };
 
 PositionKey position_key(const float* p) {
-  return {std::bit_cast<uint32_t>(p[0]), std::bit_cast<uint32_t>(p[1]),
-          std::bit_cast<uint32_t>(p[2])};
+  return {meshbits::bit_cast<uint32_t>(p[0]), meshbits::bit_cast<uint32_t>(p[1]),
+          meshbits::bit_cast<uint32_t>(p[2])};
 }
 
 Groups position_groups(const Mesh& mesh) {
@@ -161,7 +162,7 @@ std::vector<Placement> make_placements(const Mesh& mesh) {
       std::array<uint32_t, 16> bits;
       for (int i = 0; i < 16; ++i)
         bits[static_cast<size_t>(i)] =
-            std::bit_cast<uint32_t>(inst.transform[static_cast<size_t>(i)]);
+            meshbits::bit_cast<uint32_t>(inst.transform[static_cast<size_t>(i)]);
       auto [it, inserted] = index.try_emplace(bits, out.size());
       if (inserted) {
         Placement p;

@@ -5,6 +5,7 @@
 // decode(encode(r)) == quantize(r) holds by construction of the codecs; the bit I/O (flags,
 // default values, uniform scales) is what the round-trip tests check.
 #include "meshbits/fracture/fracture_record.hpp"
+#include "meshbits/core/bit_cast.hpp"
 
 #include "meshbits/core/bitstream.hpp"
 #include "meshbits/core/checksum.hpp"
@@ -764,7 +765,7 @@ double expanded_size(const NoiseGraph& g) {
 uint16_t fracture_frame_check(const BoundingBox& frame) {
   uint8_t bytes[24];
   for (size_t k = 0; k < 6; ++k) {
-    const uint32_t u = std::bit_cast<uint32_t>(k < 3 ? frame.min[k] : frame.max[k - 3]);
+    const uint32_t u = meshbits::bit_cast<uint32_t>(k < 3 ? frame.min[k] : frame.max[k - 3]);
     for (size_t b = 0; b < 4; ++b) bytes[4 * k + b] = static_cast<uint8_t>(u >> (8 * b));
   }
   return static_cast<uint16_t>(crc32(bytes) & 0xFFFFu);

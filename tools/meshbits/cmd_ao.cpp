@@ -23,6 +23,7 @@
 #include "meshbits/ao/ao_record.hpp"
 #include "meshbits/ao/bake_ao.hpp"
 #include "meshbits/ao/encode_ao.hpp"
+#include "meshbits/core/bit_cast.hpp"
 
 namespace meshbits::cli {
 namespace {
@@ -223,7 +224,7 @@ std::string describe_ao(const AoRecord& r) {
   const AoStats s = stats_of(r);
   std::ostringstream o;
   o << r.bits << " bits, " << r.rays << " rays, seed " << r.seed;
-  if (std::bit_cast<uint32_t>(r.bias) != std::bit_cast<uint32_t>(kAoRecordDefaultBias)) {
+  if (meshbits::bit_cast<uint32_t>(r.bias) != meshbits::bit_cast<uint32_t>(kAoRecordDefaultBias)) {
     o << ", bias " << format_number(r.bias);
   }
   if (r.max_distance != 0) o << ", max distance " << format_number(r.max_distance);

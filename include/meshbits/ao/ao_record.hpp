@@ -41,6 +41,7 @@
 #include <string_view>
 #include <vector>
 
+#include "meshbits/core/bit_cast.hpp"
 #include "meshbits/core/bitstream.hpp"
 #include "meshbits/core/container.hpp"
 #include "meshbits/core/reservoir.hpp"
@@ -100,8 +101,8 @@ inline std::vector<double> ao_group_means(const Layout& layout, std::span<const 
     const float first = vertex_ao[layout.members[b]];
     bool same = true;
     for (uint32_t j = b + 1; j < e && same; ++j)
-      same =
-          std::bit_cast<uint32_t>(vertex_ao[layout.members[j]]) == std::bit_cast<uint32_t>(first);
+      same = meshbits::bit_cast<uint32_t>(vertex_ao[layout.members[j]]) ==
+             meshbits::bit_cast<uint32_t>(first);
     if (same) {  // the usual case: welded or seam-duplicated vertices share one baked value
       out[g] = static_cast<double>(first);
       continue;
@@ -143,9 +144,9 @@ inline std::vector<float> ao_record_vertex_values(const AoRecord& r, const Layou
 
 namespace ao_record_detail {
 inline bool is_default_bias(float b) {
-  return std::bit_cast<uint32_t>(b) == std::bit_cast<uint32_t>(kAoRecordDefaultBias);
+  return meshbits::bit_cast<uint32_t>(b) == meshbits::bit_cast<uint32_t>(kAoRecordDefaultBias);
 }
-inline bool is_zero_distance(float d) { return std::bit_cast<uint32_t>(d) == 0u; }
+inline bool is_zero_distance(float d) { return meshbits::bit_cast<uint32_t>(d) == 0u; }
 // A prefixed value whose length field may hold up to max_len; larger lengths are malformed
 // (BitReader::read_prefixed would shift past 64 bits).
 inline std::optional<uint64_t> read_prefixed_checked(BitReader& in, unsigned w, unsigned max_len) {
@@ -213,10 +214,10 @@ inline Result<std::vector<uint8_t>> encode_ao_record_body(const AoRecord& r) {
   w.write_prefixed(r.seed, 7);
   const bool has_bias = !ao_record_detail::is_default_bias(r.bias);
   w.write(has_bias ? 1u : 0u, 1);
-  if (has_bias) w.write(std::bit_cast<uint32_t>(r.bias), 32);
+  if (has_bias) w.write(meshbits::bit_cast<uint32_t>(r.bias), 32);
   const bool has_distance = !ao_record_detail::is_zero_distance(r.max_distance);
   w.write(has_distance ? 1u : 0u, 1);
-  if (has_distance) w.write(std::bit_cast<uint32_t>(r.max_distance), 32);
+  if (has_distance) w.write(meshbits::bit_cast<uint32_t>(r.max_distance), 32);
   w.write_prefixed(r.values.size(), 6);
   for (uint16_t v : r.values) w.write(v, r.bits);
   return w.take_bytes();  // the writer's last byte is already zero-padded
@@ -273,11 +274,11 @@ inline Result<AoRecord> decode_ao_record_body(std::span<const uint8_t> body,
   // exactly one encoding (encode(decode(body)) == body).
   bool canonical = true;
   if (in.read(1)) {
-    r.bias = std::bit_cast<float>(static_cast<uint32_t>(in.read(32)));
+    r.bias = meshbits::bit_cast<float>(static_cast<uint32_t>(in.read(32)));
     canonical = !ao_record_detail::is_default_bias(r.bias);
   }
   if (in.read(1)) {
-    r.max_distance = std::bit_cast<float>(static_cast<uint32_t>(in.read(32)));
+    r.max_distance = meshbits::bit_cast<float>(static_cast<uint32_t>(in.read(32)));
     canonical = canonical && !ao_record_detail::is_zero_distance(r.max_distance);
   }
   const std::optional<uint64_t> groups = ao_record_detail::read_prefixed_checked(in, 6, 32);

@@ -27,7 +27,8 @@
 //   disc point lifted); AoHemisphereSampler below has the exact formula. The shift never depends
 //   on vertex indices, so AO is the same for any vertex order, any thread count and every run.
 //
-// Implemented in src/ao/bake_ao_embree.cpp (Embree 3 + TBB); this header needs only the standard library.
+// Implemented in src/ao/bake_ao_embree.cpp (Embree 3 + TBB); this header needs only the standard
+// library.
 #pragma once
 
 #include <algorithm>
@@ -39,6 +40,7 @@
 #include <numbers>
 #include <vector>
 
+#include "meshbits/core/bit_cast.hpp"
 #include "meshbits/core/mesh.hpp"
 #include "meshbits/core/status.hpp"
 
@@ -123,9 +125,9 @@ inline uint64_t ao_mix64(uint64_t h) {
 // Sampling key of a vertex group: from the seed, the group's float32 position bits (local space)
 // and the placement key (0 for the identity transform, else a hash of the transform's bits).
 inline uint64_t ao_group_key(uint64_t seed, const float position[3], uint64_t placement_key) {
-  const uint64_t x = std::bit_cast<uint32_t>(position[0]);
-  const uint64_t y = std::bit_cast<uint32_t>(position[1]);
-  const uint64_t z = std::bit_cast<uint32_t>(position[2]);
+  const uint64_t x = meshbits::bit_cast<uint32_t>(position[0]);
+  const uint64_t y = meshbits::bit_cast<uint32_t>(position[1]);
+  const uint64_t z = meshbits::bit_cast<uint32_t>(position[2]);
   uint64_t h = ao_mix64(seed ^ 0x6a09e667f3bcc909ull);
   h = ao_mix64(h ^ (x | (y << 32)));
   h = ao_mix64(h ^ z);
@@ -138,9 +140,9 @@ inline uint64_t ao_placement_key(const float transform[16]) {
   bool identity = true;
   uint64_t h = 0x243f6a8885a308d3ull;
   for (int i = 0; i < 16; ++i) {
-    identity =
-        identity && std::bit_cast<uint32_t>(transform[i]) == std::bit_cast<uint32_t>(kIdentity[i]);
-    h = ao_mix64(h ^ std::bit_cast<uint32_t>(transform[i]));
+    identity = identity && meshbits::bit_cast<uint32_t>(transform[i]) ==
+                               meshbits::bit_cast<uint32_t>(kIdentity[i]);
+    h = ao_mix64(h ^ meshbits::bit_cast<uint32_t>(transform[i]));
   }
   return identity ? 0 : (h | 1);
 }

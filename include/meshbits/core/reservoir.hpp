@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "meshbits/core/bit_cast.hpp"
 #include "meshbits/core/slot_kernels.hpp"
 #include "meshbits/core/status.hpp"
 
@@ -78,7 +79,8 @@ struct ReservoirSettings {
   // "fixed 10 bits" or "tolerance 2^-14 (offset -13)"; needs e_ref for the absolute exponent.
   std::string describe(int e_ref) const {
     if (mode == Mode::kFixed) return "fixed " + std::to_string(value) + " bits";
-    return "tolerance 2^" + std::to_string(e_ref + value) + " (offset " + std::to_string(value) + ")";
+    return "tolerance 2^" + std::to_string(e_ref + value) + " (offset " + std::to_string(value) +
+           ")";
   }
 };
 
@@ -90,8 +92,8 @@ inline std::vector<ReservoirSettings> candidate_settings() {
   return out;
 }
 
-constexpr uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
-constexpr float bits_float(uint32_t u) { return std::bit_cast<float>(u); }
+constexpr uint32_t float_bits(float f) { return meshbits::bit_cast<uint32_t>(f); }
+constexpr float bits_float(uint32_t u) { return meshbits::bit_cast<float>(u); }
 constexpr unsigned exponent_field(uint32_t bits) { return (bits >> 23) & 0xFFu; }
 // A coordinate carries data iff it is a normal number (not zero, denormal, Inf or NaN).
 constexpr bool carries_data(uint32_t bits) {
@@ -169,7 +171,10 @@ inline PositionStats analyse_positions(std::span<const float> xyz) {
     lo[a] = std::min(lo[a], f);
     hi[a] = std::max(hi[a], f);
     if (ef == 0) {
-      if ((u & 0x7FFFFFFFu) == 0) ++st.zeros; else ++st.denormals;
+      if ((u & 0x7FFFFFFFu) == 0)
+        ++st.zeros;
+      else
+        ++st.denormals;
       continue;
     }
     ++st.usable;
@@ -203,18 +208,21 @@ inline ReservoirSettings default_settings(const PositionStats& st) {
 // Tolerance setting whose bound 2^t is the largest power of two <= eps (absolute units).
 inline Result<ReservoirSettings> tolerance_settings(const PositionStats& st, double eps) {
   if (!(eps > 0) || !std::isfinite(eps)) {
-    return Result<ReservoirSettings>(Status::kInvalidArgument, "tolerance must be a positive number");
+    return Result<ReservoirSettings>(Status::kInvalidArgument,
+                                     "tolerance must be a positive number");
   }
   if (st.e_ref == INT_MIN) {
-    return Result<ReservoirSettings>(Status::kInvalidMesh, "the mesh has no coordinate that can carry data");
+    return Result<ReservoirSettings>(Status::kInvalidMesh,
+                                     "the mesh has no coordinate that can carry data");
   }
   const int d = std::ilogb(eps) - st.e_ref;
   if (d < -kMaxToleranceOffset) {
     return Result<ReservoirSettings>(
-        Status::kInvalidArgument,
-        "tolerance " + std::to_string(eps) + " is below one unit in the last place of the mesh's largest "
-        "coordinates (smallest tolerance: 2^" + std::to_string(st.e_ref - kMaxToleranceOffset) +
-            "); use fixed bits per coordinate instead");
+        Status::kInvalidArgument, "tolerance " + std::to_string(eps) +
+                                      " is below one unit in the last place of the mesh's largest "
+                                      "coordinates (smallest tolerance: 2^" +
+                                      std::to_string(st.e_ref - kMaxToleranceOffset) +
+                                      "); use fixed bits per coordinate instead");
   }
   return ReservoirSettings::tolerance(std::min(d, 0));
 }
@@ -243,7 +251,9 @@ class Reservoir {
   std::span<const uint32_t> bits() const { return bits_; }
 
   ReservoirSettings default_settings() const { return meshbits::default_settings(stats_); }
-  Result<ReservoirSettings> settings_for_tolerance(double eps) const { return tolerance_settings(stats_, eps); }
+  Result<ReservoirSettings> settings_for_tolerance(double eps) const {
+    return tolerance_settings(stats_, eps);
+  }
 
   // Absolute tolerance exponent t of a tolerance setting (bound 2^t).
   int tolerance_exponent(ReservoirSettings s) const { return stats_.e_ref + s.value; }
@@ -287,7 +297,8 @@ class Reservoir {
       const uint32_t hi = mx | low_mask(table[exponent_field(x0)]);
       const uint64_t hi_key = (uint64_t{hi} << 32) | 0xFFFFFFFFu;
       const size_t j = static_cast<size_t>(
-          std::upper_bound(by_x_.begin() + static_cast<ptrdiff_t>(i), by_x_.end(), hi_key) - by_x_.begin());
+          std::upper_bound(by_x_.begin() + static_cast<ptrdiff_t>(i), by_x_.end(), hi_key) -
+          by_x_.begin());
       block.clear();
       for (size_t q = i; q < j; ++q) {
         const uint32_t v = vertex_of(by_x_[q]);
@@ -380,7 +391,8 @@ inline void write_slots(std::span<float> xyz, const Layout& layout, std::span<co
   for (; groups < layout.group_count() && left > 0; ++groups) {
     const uint32_t rep = layout.members[layout.group_start[groups]];
     for (size_t a = 0; a < 3; ++a) {
-      const uint8_t k = static_cast<uint8_t>(std::min<uint64_t>(layout.widths[3 * groups + a], left));
+      const uint8_t k =
+          static_cast<uint8_t>(std::min<uint64_t>(layout.widths[3 * groups + a], left));
       left -= k;
       words.push_back(float_bits(xyz[3 * size_t{rep} + a]));
       widths.push_back(k);
@@ -430,7 +442,8 @@ inline std::vector<uint8_t> read_slots(std::span<const uint32_t> bits, const Lay
   return detail::read_slots_impl([&](size_t i) { return bits[i]; }, layout, bit_count);
 }
 // Same, from float positions.
-inline std::vector<uint8_t> read_slots(std::span<const float> xyz, const Layout& layout, uint64_t bit_count) {
+inline std::vector<uint8_t> read_slots(std::span<const float> xyz, const Layout& layout,
+                                       uint64_t bit_count) {
   return detail::read_slots_impl([&](size_t i) { return float_bits(xyz[i]); }, layout, bit_count);
 }
 

@@ -8,15 +8,16 @@
 
 #include <algorithm>
 #include <array>
-#include <numeric>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
+#include "meshbits/core/bit_cast.hpp"
 #include "meshbits/core/mesh.hpp"
 
 namespace meshbits {
@@ -24,14 +25,17 @@ namespace meshbits {
 using Vec3d = std::array<double, 3>;
 
 struct SolidMesh {
-  std::vector<double> positions;    // x,y,z per vertex
-  std::vector<uint32_t> triangles;  // 3 vertex numbers per triangle, counter-clockwise seen from outside
-  std::vector<uint8_t> interior;    // one per triangle: 1 = face created by a cut; empty means all 0
+  std::vector<double> positions;  // x,y,z per vertex
+  std::vector<uint32_t>
+      triangles;  // 3 vertex numbers per triangle, counter-clockwise seen from outside
+  std::vector<uint8_t> interior;  // one per triangle: 1 = face created by a cut; empty means all 0
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
   bool is_interior(size_t triangle) const { return !interior.empty() && interior[triangle] != 0; }
-  Vec3d vertex(size_t v) const { return {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]}; }
+  Vec3d vertex(size_t v) const {
+    return {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]};
+  }
 };
 
 // Axis-aligned box; default-constructed it is empty (min > max).
@@ -54,7 +58,9 @@ struct Box3 {
       if (max[a] < o.min[a] || o.max[a] < min[a]) return false;
     return !empty() && !o.empty();
   }
-  Vec3d center() const { return {(min[0] + max[0]) / 2, (min[1] + max[1]) / 2, (min[2] + max[2]) / 2}; }
+  Vec3d center() const {
+    return {(min[0] + max[0]) / 2, (min[1] + max[1]) / 2, (min[2] + max[2]) / 2};
+  }
   double diagonal() const {
     const double dx = max[0] - min[0], dy = max[1] - min[1], dz = max[2] - min[2];
     return std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -77,7 +83,8 @@ class PositionSet {
  private:
   using Key = std::array<uint64_t, 3>;
   static Key key(const Vec3d& p) {
-    return {std::bit_cast<uint64_t>(p[0]), std::bit_cast<uint64_t>(p[1]), std::bit_cast<uint64_t>(p[2])};
+    return {meshbits::bit_cast<uint64_t>(p[0]), meshbits::bit_cast<uint64_t>(p[1]),
+            meshbits::bit_cast<uint64_t>(p[2])};
   }
   struct Hash {
     size_t operator()(const Key& k) const {
@@ -129,17 +136,18 @@ inline SolidMesh solid_from_mesh(const Mesh& mesh) {
     if (v >= mesh.vertex_count()) continue;  // caller validated; keep memory-safe anyway
     if (remap[v] == UINT32_MAX) {
       const float* p = &mesh.positions[3 * size_t{v}];
-      uint32_t bits[3] = {std::bit_cast<uint32_t>(p[0]), std::bit_cast<uint32_t>(p[1]),
-                          std::bit_cast<uint32_t>(p[2])};
-      const uint64_t h = (uint64_t{bits[0]} * 0x9E3779B97F4A7C15ull) ^ (uint64_t{bits[1]} * 0xC2B2AE3D27D4EB4Full) ^
+      uint32_t bits[3] = {meshbits::bit_cast<uint32_t>(p[0]), meshbits::bit_cast<uint32_t>(p[1]),
+                          meshbits::bit_cast<uint32_t>(p[2])};
+      const uint64_t h = (uint64_t{bits[0]} * 0x9E3779B97F4A7C15ull) ^
+                         (uint64_t{bits[1]} * 0xC2B2AE3D27D4EB4Full) ^
                          (uint64_t{bits[2]} * 0x165667B19E3779F9ull);
       auto& bucket = by_hash[h];
       uint32_t found = UINT32_MAX;
       for (uint32_t w : bucket) {
         const double* q = &s.positions[3 * size_t{w}];
-        if (std::bit_cast<uint32_t>(static_cast<float>(q[0])) == bits[0] &&
-            std::bit_cast<uint32_t>(static_cast<float>(q[1])) == bits[1] &&
-            std::bit_cast<uint32_t>(static_cast<float>(q[2])) == bits[2]) {
+        if (meshbits::bit_cast<uint32_t>(static_cast<float>(q[0])) == bits[0] &&
+            meshbits::bit_cast<uint32_t>(static_cast<float>(q[1])) == bits[1] &&
+            meshbits::bit_cast<uint32_t>(static_cast<float>(q[2])) == bits[2]) {
           found = w;
           break;
         }
@@ -165,7 +173,8 @@ inline SolidMesh solid_from_mesh(const Mesh& mesh) {
 inline Mesh mesh_from_solid(const SolidMesh& s) {
   Mesh m;
   m.positions.resize(s.positions.size());
-  for (size_t i = 0; i < s.positions.size(); ++i) m.positions[i] = static_cast<float>(s.positions[i]);
+  for (size_t i = 0; i < s.positions.size(); ++i)
+    m.positions[i] = static_cast<float>(s.positions[i]);
   m.triangles = s.triangles;
   Instance inst;
   inst.triangle_count = static_cast<uint32_t>(s.triangle_count());
@@ -180,13 +189,15 @@ inline Mesh mesh_from_solid(const SolidMesh& s) {
 // O(n log n).
 inline void canonicalize(SolidMesh& s) {
   const size_t nv = s.vertex_count(), nt = s.triangle_count();
-  // Already canonical (e.g. a canonical solid rounded to float32, which rarely reorders): O(n) check.
+  // Already canonical (e.g. a canonical solid rounded to float32, which rarely reorders): O(n)
+  // check.
   auto vertex_less = [&](size_t a, size_t b) {
-    return std::lexicographical_compare(&s.positions[3 * a], &s.positions[3 * a] + 3, &s.positions[3 * b],
-                                        &s.positions[3 * b] + 3);
+    return std::lexicographical_compare(&s.positions[3 * a], &s.positions[3 * a] + 3,
+                                        &s.positions[3 * b], &s.positions[3 * b] + 3);
   };
   auto triangle_at = [&](size_t t) {
-    return std::array<uint32_t, 3>{s.triangles[3 * t], s.triangles[3 * t + 1], s.triangles[3 * t + 2]};
+    return std::array<uint32_t, 3>{s.triangles[3 * t], s.triangles[3 * t + 1],
+                                   s.triangles[3 * t + 2]};
   };
   bool sorted = s.interior.size() == nt || s.interior.empty();
   for (size_t v = 1; v < nv && sorted; ++v) sorted = !vertex_less(v, v - 1);
@@ -202,8 +213,9 @@ inline void canonicalize(SolidMesh& s) {
   std::vector<uint32_t> order(nv);
   std::iota(order.begin(), order.end(), 0u);
   std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    return std::lexicographical_compare(&s.positions[3 * size_t{a}], &s.positions[3 * size_t{a}] + 3,
-                                        &s.positions[3 * size_t{b}], &s.positions[3 * size_t{b}] + 3);
+    return std::lexicographical_compare(
+        &s.positions[3 * size_t{a}], &s.positions[3 * size_t{a}] + 3, &s.positions[3 * size_t{b}],
+        &s.positions[3 * size_t{b}] + 3);
   });
   std::vector<uint32_t> rank(nv);
   std::vector<double> positions(3 * nv);
@@ -217,7 +229,8 @@ inline void canonicalize(SolidMesh& s) {
   };
   std::vector<Tri> tris(nt);
   for (size_t t = 0; t < nt; ++t) {
-    std::array<uint32_t, 3> v{rank[s.triangles[3 * t]], rank[s.triangles[3 * t + 1]], rank[s.triangles[3 * t + 2]]};
+    std::array<uint32_t, 3> v{rank[s.triangles[3 * t]], rank[s.triangles[3 * t + 1]],
+                              rank[s.triangles[3 * t + 2]]};
     std::rotate(v.begin(), std::min_element(v.begin(), v.end()), v.end());
     tris[t] = {v, static_cast<uint8_t>(s.is_interior(t) ? 1 : 0)};
   }

@@ -12,7 +12,8 @@ as_root apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config git ccache \
   libgtest-dev libgmock-dev libbenchmark-dev \
   libglm-dev libtinygltf-dev libstb-dev nlohmann-json3-dev libcli11-dev \
-  libembree-dev libtbb-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev clang libclang-rt-14-dev >/dev/null
+  libembree-dev libtbb-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev clang libclang-rt-14-dev \
+  libmeshoptimizer-dev libdraco-dev emscripten node-acorn chromium >/dev/null
 # Node.js runs the Khronos glTF-Validator in the tests; keep the machine's own Node if it has one.
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   as_root apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null

@@ -1,0 +1,542 @@
+// meshbits for three.js: decode the payload a glTF carries in its vertex positions where the mesh
+// is drawn. Works with the result of three's GLTFLoader; `three` is a peer dependency, the
+// meshbits WebAssembly module (../meshbits.mjs) and manifold-3d are passed in by the caller.
+//
+//   const gltf = await new GLTFLoader().loadAsync(url);
+//   const mb = await load();                                  // ../meshbits.mjs
+//   await applyMeshbits(gltf, { meshbits: mb });              // AO on, mesh.userData.meshbits set
+//   const group = fractureMesh(mesh, { meshbits: mb, manifold });  // manifold-3d, after setup()
+//
+// Documentation: docs/web.md (section "three.js").
+
+import { BufferAttribute, BufferGeometry, Group, Mesh, MeshStandardMaterial, Vector3 } from 'three';
+
+const FLOAT = 5126;  // glTF componentType of float32
+const AO_ATTRIBUTE = 'meshbitsAO';
+
+// --- The reservoir: the positions meshbits reads, exactly as the C++ library reads the file ------
+
+// Byte location of an accessor's elements: [buffer, first byte, stride, count], or null when the
+// accessor has no bytes of its own (sparse only, no buffer view).
+function accessorBytes(json, index) {
+  const a = json.accessors[index];
+  if (a.bufferView === undefined) return null;
+  const view = json.bufferViews[a.bufferView];
+  return {
+    buffer: view.buffer,
+    begin: (view.byteOffset || 0) + (a.byteOffset || 0),
+    stride: view.byteStride || 12,
+    count: a.count,
+  };
+}
+
+// The reservoir of a loaded glTF as docs/io.md defines it: every float32 VEC3 POSITION accessor of
+// every mesh primitive, in ascending accessor order, each stored element once (accessors that
+// alias the same bytes share vertices). Returns { positions: Float32Array, vertexOf: Map(accessor
+// -> Uint32Array of reservoir vertex numbers), triangles: Uint32Array (every triangle primitive, in
+// mesh then primitive order, in reservoir numbers) }. Throws on partially overlapping accessors
+// (one byte cannot carry two coordinates; the C++ reader refuses them too).
+async function readReservoir(parser) {
+  const json = parser.json;
+  const positionAccessors = new Set();
+  for (const mesh of json.meshes || [])
+    for (const prim of mesh.primitives || []) {
+      const a = prim.attributes && prim.attributes.POSITION;
+      if (a === undefined) continue;
+      const acc = json.accessors[a];
+      if (acc && acc.componentType === FLOAT && acc.type === 'VEC3' && !acc.sparse) positionAccessors.add(a);
+    }
+  const order = [...positionAccessors].sort((x, y) => x - y);
+  const attributes = await Promise.all(order.map((a) => parser.getDependency('accessor', a)));
+
+  // Which accessors share bytes? Only those need the per-element map.
+  const bytes = order.map((a) => accessorBytes(json, a));
+  let overlapping = false;
+  for (let i = 0; i < order.length && !overlapping; ++i)
+    for (let j = i + 1; j < order.length; ++j) {
+      const p = bytes[i], q = bytes[j];
+      if (!p || !q || p.buffer !== q.buffer) continue;
+      const pe = p.begin + (p.count - 1) * p.stride + 12, qe = q.begin + (q.count - 1) * q.stride + 12;
+      if (p.begin < qe && q.begin < pe) { overlapping = true; break; }
+    }
+
+  const vertexOf = new Map();
+  const xyz = [];
+  let total = 0;
+  const byAddress = overlapping ? new Map() : null;  // buffer:byte -> reservoir vertex
+  for (let k = 0; k < order.length; ++k) {
+    const attr = attributes[k], b = bytes[k];
+    const map = new Uint32Array(attr.count);
+    for (let i = 0; i < attr.count; ++i) {
+      if (byAddress && b) {
+        const at = b.begin + i * b.stride;
+        const key = b.buffer * 2 ** 40 + at;
+        const seen = byAddress.get(key);
+        if (seen !== undefined) { map[i] = seen; continue; }
+        for (let d = 1; d < 12; ++d)
+          if (byAddress.has(key + d) || byAddress.has(key - d))
+            throw new Error(`accessor ${order[k]}: its positions partially overlap another POSITION accessor's bytes (re-export the file)`);
+        byAddress.set(key, total);
+      }
+      map[i] = total++;
+      xyz.push(attr.getX(i), attr.getY(i), attr.getZ(i));
+    }
+    vertexOf.set(order[k], map);
+  }
+  const positions = Float32Array.from(xyz);
+
+  // Triangles, in mesh then primitive order (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN).
+  const tris = [];
+  for (const mesh of json.meshes || [])
+    for (const prim of mesh.primitives || []) {
+      const mode = prim.mode === undefined ? 4 : prim.mode;
+      const map = vertexOf.get(prim.attributes && prim.attributes.POSITION);
+      if (!map || mode < 4 || mode > 6) continue;
+      let index;
+      if (prim.indices !== undefined) {
+        const ia = await parser.getDependency('accessor', prim.indices);
+        index = Array.from({ length: ia.count }, (_, i) => ia.getX(i));
+      } else {
+        index = Array.from({ length: map.length }, (_, i) => i);
+      }
+      const push = (a, b, c) => {
+        if (a === b || b === c || a === c) return;  // stitching degenerates of strips and fans
+        tris.push(map[a], map[b], map[c]);
+      };
+      if (mode === 4) for (let i = 0; i + 2 < index.length; i += 3) tris.push(map[index[i]], map[index[i + 1]], map[index[i + 2]]);
+      else if (mode === 5)
+        for (let i = 0; i + 2 < index.length; ++i)
+          i % 2 === 0 ? push(index[i], index[i + 1], index[i + 2]) : push(index[i + 1], index[i], index[i + 2]);
+      else for (let i = 1; i + 1 < index.length; ++i) push(index[0], index[i], index[i + 1]);
+    }
+  return { positions, vertexOf, triangles: Uint32Array.from(tris) };
+}
+
+// --- AO in the material -------------------------------------------------------------------------
+
+// A copy of `material` whose lighting (direct and indirect, diffuse and specular) is multiplied by
+// mix(1, ao, intensity), ao from the vertex attribute 'meshbitsAO'. The base colour, maps and
+// emission are left alone. `uniform` is shared: { value: 1 } on, { value: 0 } off.
+function aoMaterial(material, uniform) {
+  const m = material.clone();
+  const previous = material.onBeforeCompile;
+  m.onBeforeCompile = (shader, renderer) => {
+    if (previous) previous.call(m, shader, renderer);
+    shader.uniforms.meshbitsAOIntensity = uniform;
+    shader.vertexShader = shader.vertexShader
+      .replace('#include <common>', `#include <common>\nattribute float ${AO_ATTRIBUTE};\nvarying float vMeshbitsAO;`)
+      .replace('#include <begin_vertex>', `#include <begin_vertex>\nvMeshbitsAO = ${AO_ATTRIBUTE};`);
+    shader.fragmentShader = shader.fragmentShader
+      .replace('#include <common>', '#include <common>\nvarying float vMeshbitsAO;\nuniform float meshbitsAOIntensity;')
+      .replace(
+        '#include <aomap_fragment>',
+        `#include <aomap_fragment>
+        {
+          float meshbitsAO = mix(1.0, vMeshbitsAO, meshbitsAOIntensity);
+          reflectedLight.directDiffuse *= meshbitsAO;
+          reflectedLight.indirectDiffuse *= meshbitsAO;
+          reflectedLight.directSpecular *= meshbitsAO;
+          reflectedLight.indirectSpecular *= meshbitsAO;
+        }`);
+  };
+  const key = material.customProgramCacheKey ? material.customProgramCacheKey() : '';
+  m.customProgramCacheKey = () => key + '|meshbitsAO';
+  m.userData = { ...material.userData, meshbitsAO: true };
+  return m;
+}
+
+// --- applyMeshbits ------------------------------------------------------------------------------
+
+// Finds every mesh of a GLTFLoader result whose positions carry a meshbits payload, and for each:
+// - sets mesh.userData.meshbits = { records, settings, aoRecord, ao, fractureRecords, source }:
+//   records as the JS API lists them ({ index, type, typeCode, name, size }), the AO values of
+//   this mesh's vertices (Float32Array, bit-identical to `meshbits decode`'s _AO) or null, the
+//   names of the fracture records, and `source` (the file's reservoir, shared by its meshes,
+//   which fractureMesh() needs);
+// - with an AO record: adds the vertex attribute 'meshbitsAO' and replaces the material by a
+//   copy whose lighting AO multiplies (base colour kept); setMeshbitsAO() turns it on and off.
+// The payload is located in the file's reservoir (docs/io.md): every float32 POSITION accessor,
+// in accessor order, exactly as the C++ library reads the file; positions are never changed.
+// Options: meshbits (required: the object load() of ../meshbits.mjs returns), ao (AO record name;
+// default 'ao' or the only AO record), aoEnabled (default true).
+// Returns { found: boolean, records, meshes: [mesh, ...] }. A file without a payload changes
+// nothing; a damaged payload throws the MeshbitsError of locate(). Draco-compressed positions
+// are not read (the loader decodes them into new arrays; only accessors with bytes count).
+// Cost: O(vertices) to copy the reservoir, plus locate and one AO decode.
+export async function applyMeshbits(gltf, options = {}) {
+  const { meshbits, ao: aoName, aoEnabled = true } = options;
+  if (!meshbits || typeof meshbits.locate !== 'function') throw new TypeError('applyMeshbits: pass { meshbits } (the object load() returns)');
+  const parser = gltf.parser;
+  const reservoir = await readReservoir(parser);
+  const result = { found: false, records: [], meshes: [] };
+  if (reservoir.positions.length === 0) return result;
+  const p = meshbits.locate(reservoir.positions);
+  if (!p) return result;
+  let aoAll = null, aoRecord = null;
+  const records = p.records.map((r) => ({ ...r }));
+  const settings = p.settings;
+  try {
+    const aos = records.filter((r) => r.type === 'ao');
+    if (aos.length > 0) {
+      aoRecord = aoName !== undefined ? aoName : aos.some((r) => r.name === 'ao') ? 'ao' : aos.length === 1 ? aos[0].name : null;
+      if (aoRecord !== null) aoAll = p.ao(aoRecord);
+    }
+  } finally {
+    p.free();
+  }
+  result.found = true;
+  result.records = records;
+  const source = {
+    positions: reservoir.positions,
+    triangles: reservoir.triangles,
+    records,
+  };
+  const uniform = { value: aoEnabled ? 1 : 0 };
+  const materialCopies = new Map();
+  const copyOf = (m) => {
+    if (!materialCopies.has(m)) materialCopies.set(m, aoMaterial(m, uniform));
+    return materialCopies.get(m);
+  };
+  const scenes = gltf.scenes && gltf.scenes.length ? gltf.scenes : [gltf.scene];
+  const seen = new Set();
+  for (const scene of scenes)
+    scene.traverse((obj) => {
+      if (!obj.isMesh || seen.has(obj)) return;
+      seen.add(obj);
+      const ref = parser.associations.get(obj);
+      if (!ref || ref.meshes === undefined) return;
+      const prim = parser.json.meshes[ref.meshes].primitives[ref.primitives || 0];
+      const map = reservoir.vertexOf.get(prim.attributes.POSITION);
+      if (!map || obj.geometry.attributes.position.count !== map.length) return;  // Draco etc.
+      let ao = null;
+      if (aoAll) {
+        ao = new Float32Array(map.length);
+        for (let i = 0; i < map.length; ++i) ao[i] = aoAll[map[i]];
+        obj.geometry.setAttribute(AO_ATTRIBUTE, new BufferAttribute(ao, 1));
+        obj.material = Array.isArray(obj.material) ? obj.material.map(copyOf) : copyOf(obj.material);
+      }
+      obj.userData.meshbits = {
+        records,
+        settings,
+        aoRecord: ao ? aoRecord : null,
+        ao,
+        aoUniform: ao ? uniform : null,
+        fractureRecords: records.filter((r) => r.type === 'fracture').map((r) => r.name),
+        source,
+        vertexOf: map,
+      };
+      result.meshes.push(obj);
+    });
+  return result;
+}
+
+// Turns the AO term of every mesh under `root` that applyMeshbits() set up on or off (or to an
+// intensity in [0, 1]): a uniform, no shader recompile.
+export function setMeshbitsAO(root, enabled) {
+  const v = typeof enabled === 'number' ? enabled : enabled ? 1 : 0;
+  root.traverse((obj) => {
+    const u = obj.userData && obj.userData.meshbits && obj.userData.meshbits.aoUniform;
+    if (u) u.value = v;
+  });
+}
+
+// --- fractureMesh -------------------------------------------------------------------------------
+
+// Signed volume and volume centroid of an indexed triangle soup (positions as float32 values,
+// arithmetic in double), tetrahedra fanned from `origin`, as the C++ decode_fracture() does.
+function volumeAndCentroid(pos, tri, origin) {
+  let v = 0, cx = 0, cy = 0, cz = 0;
+  const [ox, oy, oz] = origin;
+  for (let t = 0; t < tri.length; t += 3) {
+    const a = 3 * tri[t], b = 3 * tri[t + 1], c = 3 * tri[t + 2];
+    const ax = pos[a] - ox, ay = pos[a + 1] - oy, az = pos[a + 2] - oz;
+    const bx = pos[b] - ox, by = pos[b + 1] - oy, bz = pos[b + 2] - oz;
+    const qx = pos[c] - ox, qy = pos[c + 1] - oy, qz = pos[c + 2] - oz;
+    const d = (ax * (by * qz - bz * qy) - ay * (bx * qz - bz * qx) + az * (bx * qy - by * qx)) / 6;
+    v += d;
+    cx += (d * (ax + bx + qx)) / 4;
+    cy += (d * (ay + by + qy)) / 4;
+    cz += (d * (az + bz + qz)) / 4;
+  }
+  const centroid = v === 0 ? [...origin] : [ox + cx / v, oy + cy / v, oz + cz / v];
+  return { volume: v, centroid };
+}
+
+function boxOf(pos) {
+  const min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < pos.length; i += 3)
+    for (let k = 0; k < 3; ++k) {
+      if (pos[i + k] < min[k]) min[k] = pos[i + k];
+      if (pos[i + k] > max[k]) max[k] = pos[i + k];
+    }
+  return { min, max };
+}
+
+const overlaps = (a, b) =>
+  a.min[0] <= b.max[0] && b.min[0] <= a.max[0] && a.min[1] <= b.max[1] && b.min[1] <= a.max[1] && a.min[2] <= b.max[2] && b.min[2] <= a.max[2];
+
+// The file's solid for manifold-3d: vertices welded by bit-identical position (as the C++
+// solid_from_mesh() does), carrying the drawn mesh's normal and AO as properties where it has
+// them. Returns { mesh: manifold Mesh options, box, origin }.
+function solidOf(source, drawn, vertexOf) {
+  const { positions, triangles } = source;
+  const n = positions.length / 3;
+  const normal = drawn.geometry.attributes.normal;
+  const ao = drawn.geometry.attributes[AO_ATTRIBUTE];
+  // Properties per reservoir vertex: x y z nx ny nz ao (normal and ao of the drawn mesh's vertex
+  // where it has one; other primitives get their face normals later, ao 1).
+  const numProp = 7;
+  const props = new Float32Array(n * numProp);
+  const u32 = new Uint32Array(positions.buffer, positions.byteOffset, positions.length);
+  for (let i = 0; i < n; ++i) {
+    props[i * numProp] = positions[3 * i];
+    props[i * numProp + 1] = positions[3 * i + 1];
+    props[i * numProp + 2] = positions[3 * i + 2];
+    props[i * numProp + 6] = 1;
+  }
+  if (vertexOf)
+    for (let i = 0; i < vertexOf.length; ++i) {
+      const r = vertexOf[i];
+      if (normal) {
+        props[r * numProp + 3] = normal.getX(i);
+        props[r * numProp + 4] = normal.getY(i);
+        props[r * numProp + 5] = normal.getZ(i);
+      }
+      if (ao) props[r * numProp + 6] = ao.getX(i);
+    }
+  // Weld: first vertex with the same (x, y, z) bits; only vertices used by a triangle.
+  const first = new Map();
+  const from = [], to = [];
+  const used = new Uint8Array(n);
+  for (const v of triangles) used[v] = 1;
+  for (let i = 0; i < n; ++i) {
+    if (!used[i]) continue;
+    const key = `${u32[3 * i]},${u32[3 * i + 1]},${u32[3 * i + 2]}`;
+    const f = first.get(key);
+    if (f === undefined) first.set(key, i);
+    else { from.push(i); to.push(f); }
+  }
+  const box = boxOf(positions.filter((_, k) => used[Math.floor(k / 3)]));
+  return {
+    mesh: { numProp, vertProperties: props, triVerts: triangles, mergeFromVert: Uint32Array.from(from), mergeToVert: Uint32Array.from(to) },
+    box,
+  };
+}
+
+// Closed check of a manifold-3d output mesh: with the merge vectors applied, every directed edge
+// has exactly one opposite. Returns true when closed.
+function isClosed(m) {
+  const nv = m.vertProperties.length / m.numProp;
+  const root = new Uint32Array(nv);
+  for (let i = 0; i < nv; ++i) root[i] = i;
+  for (let i = 0; i < (m.mergeFromVert ? m.mergeFromVert.length : 0); ++i) root[m.mergeFromVert[i]] = m.mergeToVert[i];
+  const edges = new Map();
+  const t = m.triVerts;
+  for (let i = 0; i < t.length; i += 3)
+    for (let k = 0; k < 3; ++k) {
+      const a = root[t[i + k]], b = root[t[i + ((k + 1) % 3)]];
+      const key = a * nv + b;
+      edges.set(key, (edges.get(key) || 0) + 1);
+    }
+  for (const [key, count] of edges) {
+    const a = Math.floor(key / nv), b = key % nv;
+    if (count !== 1 || edges.get(b * nv + a) !== 1) return false;
+  }
+  return true;
+}
+
+// Builds the fragments of a mesh's fracture record in the browser: the cutters are decoded by
+// meshbits (p.cutters(), the C++ builders compiled to WebAssembly: the same solids as the native
+// library makes) and the booleans are manifold-3d's. Mirrors the C++ fracture()
+// (src/fracture/fragments.cpp): cutters apply in record order (planes, cylinders, volumes) to every
+// current piece whose bounding box touches the box of one of the cutter's triangles; each split
+// gives the part inside the cutter, then the part outside; empty parts are dropped and each
+// connected component of a part is a piece of its own, replacing its parent in place (inside
+// pieces first); a cutter that leaves a piece in one component moves on to the next cutter.
+// Differences (docs/web.md): manifold-3d computes with its own tolerance and simplification, so the
+// cut surfaces have other triangles than CGAL's (same cutter surfaces, same fragments as sets up
+// to ~1e-6 of the box; the components of one part are in manifold's order, not the first-face
+// order; no float32 snap/repair passes: manifold's output is manifold by construction).
+//
+// mesh: a mesh applyMeshbits() found a payload in. The solid is the whole file's (every triangle
+// primitive sharing the payload, as `meshbits fracture` cuts it), in the mesh's object space.
+// Options: meshbits (required), manifold (required: the manifold-3d module after setup()),
+// name (fracture record; default 'fracture' or the only one), interiorMaterial (default a rough
+// stone-coloured MeshStandardMaterial), material (outside faces; default the mesh's),
+// explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0).
+// Returns a THREE.Group (the mesh's transform copied) of one Mesh per fragment; each fragment's
+// geometry has groups 0 = outside faces (normals and AO of the mesh interpolated), 1 = cut faces
+// (flat normals, AO 1); fragment.userData = { outsideTriangles: outsideCount, volume, centroid, direction (unit vector from the
+// mesh's centroid, for explode animations), closed }. group.userData.meshbits = { record,
+// inputVolume, volumes, ms: { cutters, fracture, build } }.
+// Errors: throws MeshbitsError from the decode (no fracture record, a damaged one), and Error for
+// a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes).
+export function fractureMesh(mesh, options = {}) {
+  const { meshbits, manifold, name, interiorMaterial, explode = 0 } = options;
+  const info = mesh && mesh.userData && mesh.userData.meshbits;
+  if (!info) throw new Error('fractureMesh: this mesh has no meshbits payload (run applyMeshbits first)');
+  if (!meshbits || !manifold || !manifold.Manifold) throw new TypeError('fractureMesh: pass { meshbits, manifold } (manifold: the manifold-3d module after setup())');
+  const { Manifold } = manifold;
+  const source = info.source;
+  const now = () => (typeof performance !== 'undefined' ? performance.now() : Date.now());
+
+  let t0 = now();
+  const p = meshbits.locate(source.positions);
+  if (!p) throw new Error('fractureMesh: the payload is gone (were the positions changed?)');
+  let cutters;
+  try {
+    cutters = p.cutters(source.triangles, name);
+  } finally {
+    p.free();
+  }
+  const record = name !== undefined ? name : info.fractureRecords.includes('fracture') ? 'fracture' : info.fractureRecords[0];
+  const msCutters = now() - t0;
+
+  t0 = now();
+  const solid = solidOf(source, mesh, info.vertexOf);
+  const origin = [0, 1, 2].map((k) => (solid.box.min[k] + solid.box.max[k]) / 2);
+  const owned = [];  // every manifold object made here, deleted at the end
+  const keep = (m) => { owned.push(m); return m; };
+  // The mesh's triangles are one run with an ID of their own: a fragment's faces from that run
+  // are outside faces, the others came from cutters.
+  const meshID = Manifold.reserveIDs(1);
+  let input;
+  try {
+    input = keep(new Manifold(new manifold.Mesh({ ...solid.mesh, runIndex: Uint32Array.of(0, solid.mesh.triVerts.length), runOriginalID: Uint32Array.of(meshID) })));
+  } catch (e) {
+    throw new Error(`fractureMesh: manifold-3d refuses the mesh as a closed solid (${e && e.message ? e.message : e}; fill its holes first)`);
+  }
+  const cutterSolids = cutters.map((c, j) => {
+    try {
+      return keep(new Manifold(new manifold.Mesh({ numProp: 3, vertProperties: c.positions, triVerts: c.indices })));
+    } catch (e) {
+      throw new Error(`fractureMesh: ${c.element} (cutter ${j}): not a closed solid for manifold-3d (${e && e.message ? e.message : e})`);
+    }
+  });
+  const triangleBoxes = cutters.map((c) => {
+    const boxes = new Float64Array((c.indices.length / 3) * 6);
+    for (let t = 0; t < c.indices.length / 3; ++t) {
+      const b = boxes.subarray(6 * t, 6 * t + 6);
+      b.set([Infinity, Infinity, Infinity, -Infinity, -Infinity, -Infinity]);
+      for (let k = 0; k < 3; ++k) {
+        const v = 3 * c.indices[3 * t + k];
+        for (let a = 0; a < 3; ++a) {
+          b[a] = Math.min(b[a], c.positions[v + a]);
+          b[3 + a] = Math.max(b[3 + a], c.positions[v + a]);
+        }
+      }
+    }
+    return boxes;
+  });
+  const cutterBoxes = cutters.map((c) => boxOf(c.positions));
+  const surfaceMayTouch = (j, box) => {
+    const tb = triangleBoxes[j];
+    for (let i = 0; i < tb.length; i += 6)
+      if (tb[i] <= box.max[0] && box.min[0] <= tb[i + 3] && tb[i + 1] <= box.max[1] && box.min[1] <= tb[i + 4] && tb[i + 2] <= box.max[2] && box.min[2] <= tb[i + 5])
+        return true;
+    return false;
+  };
+  const boxOfManifold = (m) => { const b = m.boundingBox(); return { min: [...b.min], max: [...b.max] }; };
+
+  // fragments.cpp Fracturer::run / run_all, sequential.
+  const out = [];
+  const run = (piece, first) => {
+    let box = boxOfManifold(piece);
+    for (let j = first; j < cutterSolids.length; ++j) {
+      if (!overlaps(box, cutterBoxes[j]) || !surfaceMayTouch(j, box)) continue;
+      const [inside, outside] = piece.split(cutterSolids[j]);
+      keep(inside); keep(outside);
+      const pieces = [];
+      for (const part of [inside, outside]) {
+        if (part.isEmpty()) continue;
+        for (const c of part.decompose()) pieces.push(keep(c));
+      }
+      if (pieces.length === 1) {
+        piece = pieces[0];
+        box = boxOfManifold(piece);
+        continue;
+      }
+      for (const q of pieces) run(q, j + 1);
+      return;
+    }
+    out.push(piece);
+  };
+  try {
+    run(input, 0);
+    const msFracture = now() - t0;
+
+    t0 = now();
+    const inputMesh = input.getMesh();
+    const inputVolume = volumeAndCentroid(inputMesh.vertProperties.filter((_, k) => k % inputMesh.numProp < 3), inputMesh.triVerts, origin);
+    const group = new Group();
+    group.name = `${mesh.name || 'mesh'}_fragments`;
+    group.position.copy(mesh.position);
+    group.quaternion.copy(mesh.quaternion);
+    group.scale.copy(mesh.scale);
+    const outsideMaterial = options.material || (Array.isArray(mesh.material) ? mesh.material[0] : mesh.material);
+    const inner = interiorMaterial || new MeshStandardMaterial({ color: 0x9a8774, roughness: 0.95, metalness: 0, name: 'interior' });
+    const volumes = [];
+    out.forEach((piece, i) => {
+      const m = piece.getMesh();
+      const np = m.numProp;
+      const nt = m.triVerts.length / 3;
+      const xyz = new Float32Array((m.vertProperties.length / np) * 3);
+      for (let v = 0; v < xyz.length / 3; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = m.vertProperties[v * np + k];
+      const { volume, centroid } = volumeAndCentroid(xyz, m.triVerts, origin);
+      volumes.push(volume);
+      // Outside faces are the runs whose original is the mesh; the rest came from cutters.
+      const fromMesh = new Uint8Array(nt);
+      for (let r = 0; r < m.runOriginalID.length; ++r)
+        if (m.runOriginalID[r] === meshID) fromMesh.fill(1, m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
+      const order = [];
+      for (let t = 0; t < nt; ++t) if (fromMesh[t]) order.push(t);
+      const outsideCount = order.length;
+      for (let t = 0; t < nt; ++t) if (!fromMesh[t]) order.push(t);
+      const pos = new Float32Array(nt * 9), nor = new Float32Array(nt * 9), occ = new Float32Array(nt * 3);
+      const e1 = new Vector3(), e2 = new Vector3(), fn = new Vector3();
+      order.forEach((t, slot) => {
+        const vs = [m.triVerts[3 * t], m.triVerts[3 * t + 1], m.triVerts[3 * t + 2]];
+        for (let k = 0; k < 3; ++k) for (let a = 0; a < 3; ++a) pos[9 * slot + 3 * k + a] = m.vertProperties[vs[k] * np + a];
+        e1.set(pos[9 * slot + 3] - pos[9 * slot], pos[9 * slot + 4] - pos[9 * slot + 1], pos[9 * slot + 5] - pos[9 * slot + 2]);
+        e2.set(pos[9 * slot + 6] - pos[9 * slot], pos[9 * slot + 7] - pos[9 * slot + 1], pos[9 * slot + 8] - pos[9 * slot + 2]);
+        fn.crossVectors(e1, e2).normalize();
+        for (let k = 0; k < 3; ++k) {
+          const base = vs[k] * np;
+          const hasNormal = fromMesh[t] && np >= 7 && (m.vertProperties[base + 3] !== 0 || m.vertProperties[base + 4] !== 0 || m.vertProperties[base + 5] !== 0);
+          for (let a = 0; a < 3; ++a) nor[9 * slot + 3 * k + a] = hasNormal ? m.vertProperties[base + 3 + a] : fn.getComponent(a);
+          occ[3 * slot + k] = fromMesh[t] && np >= 7 ? m.vertProperties[base + 6] : 1;
+        }
+      });
+      const g = new BufferGeometry();
+      g.setAttribute('position', new BufferAttribute(pos, 3));
+      g.setAttribute('normal', new BufferAttribute(nor, 3));
+      g.setAttribute(AO_ATTRIBUTE, new BufferAttribute(occ, 1));
+      g.addGroup(0, outsideCount * 3, 0);
+      g.addGroup(outsideCount * 3, (nt - outsideCount) * 3, 1);
+      g.computeBoundingSphere();
+      const materials = [outsideMaterial, inner];
+      const fragment = new Mesh(g, materials);
+      fragment.name = `fragment_${String(i).padStart(Math.max(3, String(out.length - 1).length), '0')}`;
+      const d = new Vector3(centroid[0] - inputVolume.centroid[0], centroid[1] - inputVolume.centroid[1], centroid[2] - inputVolume.centroid[2]);
+      const direction = d.lengthSq() > 0 ? d.normalize() : new Vector3();
+      fragment.userData = { outsideTriangles: outsideCount, volume, centroid, direction, closed: isClosed(m), triangles: nt };
+      fragment.position.copy(direction).multiplyScalar(explode);
+      group.add(fragment);
+    });
+    group.userData.meshbits = {
+      record,
+      inputVolume: inputVolume.volume,
+      volumes,
+      ms: { cutters: msCutters, fracture: msFracture, build: now() - t0 },
+    };
+    return group;
+  } finally {
+    for (const m of owned) m.delete();
+  }
+}
+
+// Moves every fragment of a fractureMesh() group `distance` mesh units from the mesh's centroid
+// along its direction (animate it over time for an explosion).
+export function explodeFragments(group, distance) {
+  for (const f of group.children) if (f.userData && f.userData.direction) f.position.copy(f.userData.direction).multiplyScalar(distance);
+}

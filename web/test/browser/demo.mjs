@@ -43,6 +43,7 @@ function coverage(img) {
 describe('the demo page', () => {
   before(async () => {
     if (skip) return;
+    const sessionReady = sharedSession();  // Chromium starts while the CLI makes the inputs
     tmp = tempDir();
     const f = (s) => path.join(tmp.dir, `vase${s}.glb`);
     writeGlb(f(''), ribbedVase(96, 64));
@@ -50,7 +51,7 @@ describe('the demo page', () => {
     meshbits('encode-fracture', f('_ao'), path.join(webDir, 'test/browser/ribbed_vase.recipe.json'), '-o', f('_demo'), '-q');
     meshbits('embed', f('_demo'), '--text', 'AO and a six-piece fracture, carried in the vertex positions.', '--name', 'about', '-o', f('_all'), '-q');
     nativeFragments = JSON.parse(meshbits('fracture', f('_all'), '-o', f('_fragments'), '--json', '-q')).fragments.length;
-    const session = await sharedSession();
+    const session = await sessionReady;
     session.mount('/inputs-demo/', tmp.dir);
     page = await openPage(session.browser, 'about:blank', errors);
     await page.setViewport({ width: 1000, height: 620 });

@@ -8,7 +8,7 @@ import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import {
-  accessorFloats, meshbits, missingPrerequisite, openPage, readGlb, readObj, repoDir, sharedSession, tempDir,
+  accessorFloats, meshbits, meshbitsAsync, missingPrerequisite, openPage, readGlb, readObj, repoDir, sharedSession, tempDir,
   writeGlb,
 } from './helpers.mjs';
 
@@ -16,6 +16,7 @@ const skip = missingPrerequisite() || false;
 const recipeDir = path.join(repoDir, 'data/recipes');
 const recipes = readdirSync(recipeDir).filter((f) => f.endsWith('.json')).sort();
 let tmp, page;
+let nativeChain = Promise.resolve();
 const errors = [];
 const inputs = {};
 
@@ -38,6 +39,7 @@ function volumeOf(pos, tri) {
 describe('fracture in the browser', () => {
   before(async () => {
     if (skip) return;
+    const sessionReady = sharedSession();  // Chromium starts while the CLI makes the inputs
     tmp = tempDir();
     for (const file of recipes) {
       const recipe = JSON.parse(readFileSync(path.join(recipeDir, file), 'utf8'));
@@ -47,12 +49,16 @@ describe('fracture in the browser', () => {
       const mesh = readObj(obj);
       writeGlb(plain, mesh);
       meshbits('encode-fracture', plain, path.join(recipeDir, file), '-o', encoded, '-q');
-      const native = JSON.parse(meshbits('fracture', encoded, '-o', path.join(tmp.dir, `${name}_fragments.glb`), '--json', '-q'));
+      // The native fractures run one after another while the browser works (the tests await them).
+      const fragmentsGlb = path.join(tmp.dir, `${name}_fragments.glb`);
+      nativeChain = nativeChain.catch(() => {}).then(() => meshbitsAsync('fracture', encoded, '-o', fragmentsGlb, '--json', '-q')).then((out) => JSON.parse(out));
+      const native = nativeChain;
+      native.catch(() => {});  // reported by the test that awaits it
       const glb = readGlb(encoded);
       const positions = accessorFloats(glb, glb.json.meshes[0].primitives[0].attributes.POSITION);
       inputs[name] = { url: `/inputs-fracture/${name}.glb`, native, volume: volumeOf(positions, mesh.triangles) };
     }
-    const session = await sharedSession();
+    const session = await sessionReady;
     session.mount('/inputs-fracture/', tmp.dir);
     page = await openPage(session.browser, `${session.server.url}test/browser/harness.html`, errors);
     await page.evaluate(() => window.harness.then(() => true));
@@ -113,8 +119,9 @@ describe('fracture in the browser', () => {
   for (const file of recipes) {
     const name = path.basename(file, '.json');
     test(`${name}: browser fragments are closed and their volumes add up to the mesh's`, { skip }, async () => {
-      const want = inputs[name];
+      const want = { ...inputs[name] };
       const got = await fractureInBrowser(want.url);
+      want.native = await want.native;
       assert.deepEqual(errors, []);
       assert.equal(got.record, 'fracture');
       assert.equal(got.fragments.length, want.native.fragments.length, 'as many fragments as the native CGAL fracture');

@@ -1,6 +1,6 @@
 // Helpers of the browser tests (web/test/browser/*.test.mjs): test inputs made with the meshbits
 // CLI, a minimal GLB writer/reader, a PNG decoder for screenshots, and the headless Chromium.
-import { execFileSync } from 'node:child_process';
+import { execFile, execFileSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
@@ -35,6 +35,14 @@ export function meshbits(...args) {
   } catch (e) {
     throw new Error(`meshbits ${args.join(' ')}: ${e.stderr || e.message}`);
   }
+}
+
+// Runs the meshbits CLI without blocking; resolves to stdout (rejects with stderr).
+export function meshbitsAsync(...args) {
+  return new Promise((ok, fail) => {
+    execFile(cli, args, { encoding: 'utf8', maxBuffer: 1 << 28 }, (e, stdout, stderr) =>
+      e ? fail(new Error(`meshbits ${args.join(' ')}: ${stderr || e.message}`)) : ok(stdout));
+  });
 }
 
 // Positions and triangles of an OBJ (v and f lines; polygons fanned as the C++ reader does).

@@ -36,6 +36,7 @@ const inputs = {};
 describe('records in the browser', () => {
   before(async () => {
     if (skip) return;
+    const sessionReady = sharedSession();  // Chromium starts while the CLI makes the inputs
     tmp = tempDir();
     const dir = tmp.dir;
     const blob = randomBytes(777);
@@ -68,7 +69,7 @@ describe('records in the browser', () => {
       };
       assert.deepEqual(inputs[name].blob, blob, 'the CLI extracts the blob it embedded');
     }
-    const session = await sharedSession();
+    const session = await sessionReady;
     session.mount('/inputs-records/', dir);
     page = await openPage(session.browser, `${session.server.url}test/browser/harness.html`, errors);
     await page.evaluate(() => window.harness.then(() => true));

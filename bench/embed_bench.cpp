@@ -15,8 +15,10 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 
@@ -166,6 +168,59 @@ void BM_ExtractEndToEnd(benchmark::State& state) {
   }
 }
 
+// locate() on 1M vertices in memory. No payload is the worst case: every candidate of every axis
+// permutation fails (docs/format.md section 6). Meshes: 0 = the 1024 x 1024 grid of big_glb()
+// (1024 distinct values per axis: large blocks of equal x), 1 = uniform random in [-1, 1]^3.
+// Counter x_identity: the time of locate() / the time of the identity-only search
+// (read_payload(Reservoir(p)), what locate() cost before it tried axis permutations), measured in
+// the same run.
+std::vector<float> locate_mesh(int kind) {
+  std::vector<float> p;
+  p.reserve(3u << 20);
+  if (kind == 0) {
+    for (int i = 0; i < 1024; ++i) {
+      for (int j = 0; j < 1024; ++j) {
+        const float x = -1.0f + 2.0f * static_cast<float>(i) / 1023;
+        const float z = -1.0f + 2.0f * static_cast<float>(j) / 1023;
+        p.insert(p.end(), {x, 0.25f * x * z, z});
+      }
+    }
+  } else {
+    uint64_t s = 12345;
+    for (size_t i = 0; i < (3u << 20); ++i) {
+      s = s * 6364136223846793005u + 1442695040888963407u;
+      p.push_back(static_cast<float>(static_cast<double>(s >> 40) / double(1 << 23) - 1.0));
+    }
+  }
+  return p;
+}
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// CPU time (this benchmark is single-threaded; CPU time is what a loaded machine distorts least).
+void BM_LocateNoPayload(benchmark::State& state) {
+  const std::vector<float> p = locate_mesh(static_cast<int>(state.range(0)));
+  double identity = 1e30;
+  for (int rep = 0; rep < 4; ++rep) {
+    const double t0 = cpu_seconds();
+    benchmark::DoNotOptimize(read_payload(Reservoir(p)).ok());
+    if (rep > 0) identity = std::min(identity, cpu_seconds() - t0);
+  }
+  double ours = 0;
+  for (auto _ : state) {
+    const double t0 = cpu_seconds();
+    Result<LocatedPayload> r = locate(p);
+    ours += cpu_seconds() - t0;
+    if (r.status() != Status::kNoPayload) state.SkipWithError("found a payload");
+  }
+  state.counters["identity_ms"] = identity * 1e3;
+  state.counters["x_identity"] = ours / static_cast<double>(state.iterations()) / identity;
+}
+
 BENCHMARK(BM_PlainCopy)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlainCopyFsync)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Load)
@@ -187,6 +242,7 @@ BENCHMARK(BM_EmbedEndToEnd)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_ExtractEndToEnd)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LocateNoPayload)->ArgName("random")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

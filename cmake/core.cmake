@@ -45,6 +45,8 @@ if(MESHBITS_BUILD_TESTS)
     tests/core/records_test.cpp tests/core/inspect_test.cpp)
   # include/meshbits/meshbits.hpp compiles and works with nothing but the header-only core linked.
   meshbits_add_test(meshbits_header_test SOURCES tests/core/meshbits_header_test.cpp)
+  # locate() under the 48 signed axis permutations (core/axis_permutation.hpp).
+  meshbits_add_test(axis_permutation_test SOURCES tests/core/axis_permutation_test.cpp)
 endif()
 
 if(MESHBITS_BUILD_BENCH)

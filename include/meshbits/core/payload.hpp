@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "meshbits/core/axis_permutation.hpp"
 #include "meshbits/core/container.hpp"
 #include "meshbits/core/reservoir.hpp"
 #include "meshbits/core/status.hpp"
@@ -28,6 +29,9 @@ struct LocatedPayload {
   uint64_t bits = 0;        // bits the container occupies
   size_t groups_used = 0;   // groups that hold its bits (the last one possibly in part)
   int e_ref = 0;            // the mesh's reference exponent: settings.describe(e_ref)
+  // How the file's axes were relabelled since the encode (locate(), docs/format.md section 6):
+  // the container was read from axes.unmap(positions). Identity for read_payload().
+  AxisPermutation axes;
 };
 
 // Finds and reads the container. Errors: kNoPayload (no candidate holds a valid header),

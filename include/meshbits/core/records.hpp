@@ -45,12 +45,35 @@ struct RecordInfo {
   friend bool operator==(const RecordInfo&, const RecordInfo&) = default;
 };
 
-// Finds and reads the container the positions carry, with no parameter (the decoder tries every
-// candidate setting, payload.hpp). Errors: kNoPayload (none), kUnsupportedVersion, kTruncated,
-// kChecksumMismatch, kMalformedRecord. Never writes. Cost: a Reservoir of the positions (one sort,
-// O(n log n), 8 bytes per coordinate) plus the reads, O(n log n) in all.
+// Finds and reads the container the positions carry, with no parameter: every candidate setting
+// (payload.hpp) under the identity first, then under the 47 other signed axis permutations
+// (docs/format.md section 6): `axes` of the result says how the file's axes were relabelled since
+// the encode (identity for a file read as it was written). Errors: kNoPayload (none),
+// kUnsupportedVersion, kTruncated, kChecksumMismatch, kMalformedRecord (of the first permutation
+// with a valid header; a relabelled one says so in the message). Never writes.
+// Cost: a file that carries a payload as written: a Reservoir of the positions (one sort,
+// O(n log n), 8 bytes per coordinate) plus the reads, as before permutations were tried. No
+// payload (the worst case): that plus axis_detail::first_stream_bits() (3 more sorts, O(n) per
+// candidate), plus one relabelled copy and Reservoir per permutation whose magic matches.
 inline Result<LocatedPayload> locate(std::span<const float> positions) {
-  return read_payload(Reservoir(positions));
+  Result<LocatedPayload> identity = read_payload(Reservoir(positions));
+  if (identity.status() != Status::kNoPayload) return identity;
+  for (const unsigned t : axis_detail::magic_permutations(positions)) {
+    const AxisPermutation axes = AxisPermutation::from_index(t);
+    const std::vector<float> encoded = axes.unmap(positions);
+    Result<LocatedPayload> p = read_payload(Reservoir(encoded));
+    if (p.status() == Status::kNoPayload) continue;
+    if (!p.ok()) {
+      std::string m = p.error().message;
+      m += " (read with the file's axes relabelled ";
+      m += axes.describe();
+      m += ")";
+      return Result<LocatedPayload>(p.status(), m);
+    }
+    p->axes = axes;
+    return p;
+  }
+  return identity;
 }
 
 // Type, name and size of every record, in container order. O(records).

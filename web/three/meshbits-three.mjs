@@ -61,12 +61,19 @@ async function readReservoir(parser) {
     }
 
   const vertexOf = new Map();
-  const xyz = [];
+  const xyz = new Float32Array(3 * attributes.reduce((n, a) => n + a.count, 0));
   let total = 0;
   const byAddress = overlapping ? new Map() : null;  // buffer:byte -> reservoir vertex
   for (let k = 0; k < order.length; ++k) {
     const attr = attributes[k], b = bytes[k];
     const map = new Uint32Array(attr.count);
+    if (!byAddress && !attr.isInterleavedBufferAttribute && attr.array instanceof Float32Array && attr.array.length === 3 * attr.count) {
+      xyz.set(attr.array, 3 * total);  // tightly packed: the file's floats as they are
+      for (let i = 0; i < attr.count; ++i) map[i] = total + i;
+      total += attr.count;
+      vertexOf.set(order[k], map);
+      continue;
+    }
     for (let i = 0; i < attr.count; ++i) {
       if (byAddress && b) {
         const at = b.begin + i * b.stride;
@@ -78,15 +85,18 @@ async function readReservoir(parser) {
             throw new Error(`accessor ${order[k]}: its positions partially overlap another POSITION accessor's bytes (re-export the file)`);
         byAddress.set(key, total);
       }
-      map[i] = total++;
-      xyz.push(attr.getX(i), attr.getY(i), attr.getZ(i));
+      map[i] = total;
+      xyz[3 * total] = attr.getX(i);
+      xyz[3 * total + 1] = attr.getY(i);
+      xyz[3 * total + 2] = attr.getZ(i);
+      ++total;
     }
     vertexOf.set(order[k], map);
   }
-  const positions = Float32Array.from(xyz);
+  const positions = total * 3 === xyz.length ? xyz : xyz.slice(0, 3 * total);
 
   // Triangles, in mesh then primitive order (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN).
-  const tris = [];
+  const parts = [];
   for (const mesh of json.meshes || [])
     for (const prim of mesh.primitives || []) {
       const mode = prim.mode === undefined ? 4 : prim.mode;
@@ -95,21 +105,32 @@ async function readReservoir(parser) {
       let index;
       if (prim.indices !== undefined) {
         const ia = await parser.getDependency('accessor', prim.indices);
-        index = Array.from({ length: ia.count }, (_, i) => ia.getX(i));
+        index = ia.isInterleavedBufferAttribute ? Uint32Array.from({ length: ia.count }, (_, i) => ia.getX(i)) : ia.array;
       } else {
-        index = Array.from({ length: map.length }, (_, i) => i);
+        index = Uint32Array.from({ length: map.length }, (_, i) => i);
       }
+      for (let i = 0; i < index.length; ++i)
+        if (index[i] >= map.length) throw new Error(`mesh primitive index ${index[i]} out of range (${map.length} positions)`);
+      if (mode === 4) {
+        const t = new Uint32Array(index.length - (index.length % 3));
+        for (let i = 0; i < t.length; ++i) t[i] = map[index[i]];
+        parts.push(t);
+        continue;
+      }
+      const tris = [];
       const push = (a, b, c) => {
         if (a === b || b === c || a === c) return;  // stitching degenerates of strips and fans
         tris.push(map[a], map[b], map[c]);
       };
-      if (mode === 4) for (let i = 0; i + 2 < index.length; i += 3) tris.push(map[index[i]], map[index[i + 1]], map[index[i + 2]]);
-      else if (mode === 5)
-        for (let i = 0; i + 2 < index.length; ++i)
-          i % 2 === 0 ? push(index[i], index[i + 1], index[i + 2]) : push(index[i + 1], index[i], index[i + 2]);
-      else for (let i = 1; i + 1 < index.length; ++i) push(index[0], index[i], index[i + 1]);
+      // The spec's vertex order, as the C++ reader (src/io/gltf_scene.cpp) emits them.
+      if (mode === 5)
+        for (let i = 0; i + 2 < index.length; ++i) push(index[i], index[i + 1 + (i % 2)], index[i + 2 - (i % 2)]);
+      else for (let i = 1; i + 1 < index.length; ++i) push(index[i], index[i + 1], index[0]);
+      parts.push(Uint32Array.from(tris));
     }
-  return { positions, vertexOf, triangles: Uint32Array.from(tris) };
+  const tris = new Uint32Array(parts.reduce((n, t) => n + t.length, 0));
+  for (let i = 0, at = 0; i < parts.length; at += parts[i].length, ++i) tris.set(parts[i], at);
+  return { positions, vertexOf, triangles: tris };
 }
 
 // --- AO in the material -------------------------------------------------------------------------

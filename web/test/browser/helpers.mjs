@@ -140,6 +140,17 @@ export function readGlb(file) {
   return { json, bin };
 }
 
+// { json, bin } of a .glb, or of a .gltf whose buffer 0 is a file beside it or a data: URI.
+export function readGltfFile(file) {
+  if (file.endsWith('.glb')) return readGlb(file);
+  const json = JSON.parse(readFileSync(file, 'utf8'));
+  const uri = json.buffers[0].uri;
+  const bin = uri.startsWith('data:')
+    ? Buffer.from(uri.slice(uri.indexOf(',') + 1), 'base64')
+    : readFileSync(path.join(path.dirname(file), decodeURIComponent(uri)));
+  return { json, bin };
+}
+
 // The elements of a float accessor of a GLB as a Float32Array (tightly packed copy).
 export function accessorFloats({ json, bin }, index) {
   const a = json.accessors[index];

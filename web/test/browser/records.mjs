@@ -3,16 +3,17 @@
 // text records read back byte-exact (against `meshbits decode --extract-dir`).
 import assert from 'node:assert/strict';
 import { randomBytes } from 'node:crypto';
-import { existsSync, readFileSync, writeFileSync } from 'node:fs';
+import { cpSync, existsSync, readdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import {
-  accessorFloats, meshbits, missingPrerequisite, openPage, readGlb, readObj, repoDir, ribbedVase, sharedMeshes,
+  accessorFloats, meshbits, missingPrerequisite, openPage, readGlb, readGltfFile, readObj, repoDir, ribbedVase, sharedMeshes,
   sharedSession, tempDir, writeGlb,
 } from './helpers.mjs';
 
 const skip = missingPrerequisite() || false;
+const sharedGltf = path.resolve(repoDir, '../shared/gltf');
 let tmp, page;
 const errors = [];
 
@@ -135,6 +136,51 @@ describe('records in the browser', () => {
       assert.deepEqual(Buffer.from(got.textRecord, 'base64'), want.text);
     });
   }
+
+  // The reservoir as the C++ reader builds it, whatever the layout: interleaved attributes, several
+  // meshes and primitives, strips and fans, shared accessors, node transforms, instancing.
+  test('on the glTF samples of ../shared/gltf, every mesh gets the AO meshbits decode writes for its primitive', { skip: skip || (!existsSync(sharedGltf) && `no ${sharedGltf}`) }, async () => {
+    const checked = [];
+    for (const sample of readdirSync(sharedGltf).sort()) {
+      const dir = path.join(sharedGltf, sample);
+      const variant = ['glTF-Binary', 'glTF-Binary-NoTextures', 'glTF'].find((v) => existsSync(path.join(dir, v)));
+      if (!variant) continue;
+      const file = readdirSync(path.join(dir, variant)).find((f) => f.endsWith('.glb') || f.endsWith('.gltf'));
+      // Small files only (MetalRoughSpheresNoTextures draws a million instanced triangles: a long bake).
+      if (!file || statSync(path.join(dir, variant, file)).size > 200000) continue;
+      const work = path.join(tmp.dir, 'samples', sample);
+      cpSync(path.join(dir, variant), work, { recursive: true });
+      const ext = path.extname(file);
+      const input = path.join(work, file), encoded = path.join(work, `encoded${ext}`), decoded = path.join(work, `decoded${ext}`);
+      try {
+        meshbits('encode-ao', input, '-o', encoded, '--rays', '16', '-q');
+      } catch {
+        continue;  // no triangles, Draco, quantized: the CLI refuses it, so there is nothing to compare
+      }
+      meshbits('decode', encoded, '-o', decoded);
+      const want = readGltfFile(decoded);
+      const got = await page.evaluate(async (u) => {
+        const h = await window.harness;
+        const gltf = await h.loadGltf(u);
+        const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
+        return found.meshes.map((m) => {
+          const ref = gltf.parser.associations.get(m);
+          const ao = m.userData.meshbits.ao;
+          return { mesh: ref.meshes, primitive: ref.primitives || 0, ao: Array.from(new Uint32Array(ao.buffer, ao.byteOffset, ao.length)) };
+        });
+      }, `/inputs-records/samples/${sample}/encoded${ext}`);
+      assert.ok(got.length > 0, `${sample}: applyMeshbits found no mesh`);
+      for (const g of got) {
+        const prim = want.json.meshes[g.mesh].primitives[g.primitive];
+        const ao = accessorFloats(want, prim.attributes._AO);
+        assert.deepEqual(g.ao, Array.from(new Uint32Array(ao.buffer)), `${sample}: mesh ${g.mesh} primitive ${g.primitive}`);
+      }
+      checked.push(`${sample} (${got.length})`);
+    }
+    assert.ok(checked.length >= 5, `checked ${checked.join(', ')}`);
+    console.log(`# glTF samples checked: ${checked.join(', ')}`);
+    assert.deepEqual(errors.filter((e) => !e.includes('samples/')), []);
+  });
 
   test('a GLB without a payload is left alone', { skip }, async () => {
     writeGlb(path.join(tmp.dir, 'plain.glb'), readObj(path.join(repoDir, 'data/meshes/cube.obj')));

@@ -11,7 +11,9 @@ export const webDir = path.resolve(path.dirname(fileURLToPath(import.meta.url)),
 export const repoDir = path.resolve(webDir, '..');
 export const cli = process.env.MESHBITS_CLI || path.join(repoDir, 'build/release/meshbits');
 export const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
-export const sharedMeshes = path.resolve(repoDir, '../shared/meshes');
+// ../shared (licensed meshes and glTF samples), or MESHBITS_SHARED_DIR; tests that need it skip without it.
+export const sharedDir = path.resolve(repoDir, process.env.MESHBITS_SHARED_DIR || '../shared');
+export const sharedMeshes = path.join(sharedDir, 'meshes');
 
 // Why the browser tests cannot run here, or null.
 export function missingPrerequisite() {

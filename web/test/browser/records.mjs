@@ -8,16 +8,17 @@ import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import {
-  accessorFloats, meshbits, missingPrerequisite, openPage, readGlb, readGltfFile, readObj, repoDir, ribbedVase, sharedMeshes,
+  accessorFloats, meshbits, missingPrerequisite, openPage, readGlb, readGltfFile, readObj, repoDir, ribbedVase, sharedDir, sharedMeshes,
   sharedSession, tempDir, writeGlb,
 } from './helpers.mjs';
 
 const skip = missingPrerequisite() || false;
-const sharedGltf = path.resolve(repoDir, '../shared/gltf');
+const sharedGltf = path.join(sharedDir, 'gltf');
 let tmp, page;
 const errors = [];
 
-// A closed, bumpy sphere with about `n` vertices (the stand-in for the bunny without ../shared).
+// A bumpy sphere, outward-facing, 2 * rings * (rings + 1) vertices (the stand-in for the bunny
+// without ../shared).
 function bumpySphere(rings) {
   const v = [], f = [];
   for (let i = 0; i <= rings; ++i)
@@ -28,7 +29,7 @@ function bumpySphere(rings) {
     }
   const at = (i, j) => i * 2 * rings + (j % (2 * rings));
   for (let i = 0; i < rings; ++i)
-    for (let j = 0; j < 2 * rings; ++j) f.push(at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1));
+    for (let j = 0; j < 2 * rings; ++j) f.push(at(i, j), at(i + 1, j + 1), at(i + 1, j), at(i, j), at(i, j + 1), at(i + 1, j + 1));
   return { positions: Float32Array.from(v), triangles: Uint32Array.from(f) };
 }
 
@@ -52,6 +53,8 @@ describe('records in the browser', () => {
         ? readObj(path.join(sharedMeshes, 'stanford-bunny.obj'))
         : bumpySphere(130),
     };
+    if (!existsSync(path.join(sharedMeshes, 'stanford-bunny.obj')))
+      console.log(`# no ${sharedMeshes}/stanford-bunny.obj: the large mesh is a generated 34,060-vertex sphere`);
     for (const [name, mesh] of Object.entries(sources)) {
       const f = (s) => path.join(dir, `${name}${s}.glb`);
       writeGlb(f(''), mesh);

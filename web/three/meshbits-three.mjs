@@ -386,9 +386,10 @@ function isClosed(m) {
 // stone-coloured MeshStandardMaterial), material (outside faces; default the mesh's),
 // explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0).
 // Returns a THREE.Group (the mesh's transform copied) of one Mesh per fragment; each fragment's
-// geometry has groups 0 = outside faces (normals and AO of the mesh interpolated), 1 = cut faces
-// (flat normals, AO 1); fragment.userData = { outsideTriangles: outsideCount, volume, centroid, direction (unit vector from the
-// mesh's centroid, for explode animations), closed }. group.userData.meshbits = { record,
+// geometry (non-indexed) has groups 0 = outside faces (normals and AO of the mesh interpolated),
+// 1 = cut faces (normals smooth within a cut surface, AO 1); fragment.userData = { volume,
+// centroid, direction (unit vector from the mesh's centroid, for explode animations), closed,
+// triangles, outsideTriangles }. group.userData.meshbits = { record,
 // inputVolume, volumes, ms: { cutters, fracture, build } }.
 // Errors: throws MeshbitsError from the decode (no fracture record, a damaged one), and Error for
 // a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes).
@@ -515,6 +516,19 @@ export function fractureMesh(mesh, options = {}) {
       for (let t = 0; t < nt; ++t) if (!fromMesh[t]) order.push(t);
       const pos = new Float32Array(nt * 9), nor = new Float32Array(nt * 9), occ = new Float32Array(nt * 3);
       const e1 = new Vector3(), e2 = new Vector3(), fn = new Vector3();
+      // Cut faces: area-weighted normals shared by the cut faces around a vertex, kept flat where
+      // two cut surfaces meet at more than 45 degrees (crossing cracks keep their edge).
+      const cutNormal = new Float64Array((m.vertProperties.length / np) * 3);
+      const faceNormal = new Float64Array(nt * 3);
+      for (let t = 0; t < nt; ++t) {
+        const [a, b, c] = [m.triVerts[3 * t], m.triVerts[3 * t + 1], m.triVerts[3 * t + 2]].map((v) => v * np);
+        const P = m.vertProperties;
+        const ux = P[b] - P[a], uy = P[b + 1] - P[a + 1], uz = P[b + 2] - P[a + 2];
+        const vx = P[c] - P[a], vy = P[c + 1] - P[a + 1], vz = P[c + 2] - P[a + 2];
+        faceNormal.set([uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx], 3 * t);
+        if (fromMesh[t]) continue;
+        for (let k = 0; k < 3; ++k) for (let d = 0; d < 3; ++d) cutNormal[3 * m.triVerts[3 * t + k] + d] += faceNormal[3 * t + d];
+      }
       order.forEach((t, slot) => {
         const vs = [m.triVerts[3 * t], m.triVerts[3 * t + 1], m.triVerts[3 * t + 2]];
         for (let k = 0; k < 3; ++k) for (let a = 0; a < 3; ++a) pos[9 * slot + 3 * k + a] = m.vertProperties[vs[k] * np + a];
@@ -524,7 +538,14 @@ export function fractureMesh(mesh, options = {}) {
         for (let k = 0; k < 3; ++k) {
           const base = vs[k] * np;
           const hasNormal = fromMesh[t] && np >= 7 && (m.vertProperties[base + 3] !== 0 || m.vertProperties[base + 4] !== 0 || m.vertProperties[base + 5] !== 0);
-          for (let a = 0; a < 3; ++a) nor[9 * slot + 3 * k + a] = hasNormal ? m.vertProperties[base + 3 + a] : fn.getComponent(a);
+          let n = null;
+          if (hasNormal) n = [m.vertProperties[base + 3], m.vertProperties[base + 4], m.vertProperties[base + 5]];
+          else if (!fromMesh[t]) {
+            const c = cutNormal.subarray(3 * vs[k], 3 * vs[k] + 3);
+            const len = Math.hypot(c[0], c[1], c[2]);
+            if (len > 0 && (c[0] * fn.x + c[1] * fn.y + c[2] * fn.z) / len > Math.SQRT1_2) n = [c[0] / len, c[1] / len, c[2] / len];
+          }
+          for (let a = 0; a < 3; ++a) nor[9 * slot + 3 * k + a] = n ? n[a] : fn.getComponent(a);
           occ[3 * slot + k] = fromMesh[t] && np >= 7 ? m.vertProperties[base + 6] : 1;
         }
       });

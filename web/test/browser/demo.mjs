@@ -124,4 +124,18 @@ describe('the demo page', () => {
       for (const name of ['web-demo', 'web-demo-ao-off', 'web-demo-broken']) copyFileSync(shots[name], path.join(repoDir, 'docs/figures', `${name}.png`));
     }
   });
+
+  test('a GLB chosen with the file picker replaces the object (AO only: nothing to break)', { skip }, async () => {
+    const input = await page.$('#file');
+    await input.uploadFile(path.join(tmp.dir, 'vase_ao.glb'));
+    await page.waitForFunction(() => window.meshbitsDemo.state.status !== 'loading' && !window.meshbitsDemo.state.fragments, { timeout: 20000 });
+    const got = await page.evaluate(() => ({
+      status: window.meshbitsDemo.state.status,
+      records: window.meshbitsDemo.state.records.map((r) => r.name),
+      breakDisabled: document.getElementById('break').disabled,
+      text: document.getElementById('status').textContent,
+    }));
+    assert.deepEqual(got, { status: 'ready', records: ['ao'], breakDisabled: true, text: 'vase_ao.glb: 1 record(s), AO applied.' });
+    assert.deepEqual(errors, []);
+  });
 });

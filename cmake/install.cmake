@@ -1,5 +1,6 @@
 # Install rules and the CMake package (README.md, "Use as a library"):
-#   include/meshbits/**                 every public header (all are standard-library only)
+#   include/meshbits/**                 every public header (all are standard-library only;
+#                                       meshbits.h is the C API, C99)
 #   lib/libmeshbits_<module>.a          the built modules; bin/meshbits (the CLI, if built)
 #   lib/cmake/meshbits/                 meshbitsConfig.cmake, meshbitsConfigVersion.cmake and one
 #                                       export set per module: targets meshbits::core, ::io, ::ao,
@@ -90,7 +91,7 @@ endforeach()
 # Every header: each is standard-library only, so one for a module that is not built costs nothing
 # (meshbits.hpp includes what is there; a function resolves only with the library that defines it).
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/meshbits DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-  COMPONENT meshbits_development FILES_MATCHING PATTERN "*.hpp")
+  COMPONENT meshbits_development FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
 install(FILES ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/meshbits
   COMPONENT meshbits_runtime)
 

@@ -81,7 +81,7 @@ MB_API int mb_fragments_supported(void);
 /* ------------------------------------------------------------------------------------------ */
 /* Status and errors */
 
-/* The C++ meshbits::Status values, same numbers (core/status.hpp), plus three of the C API's own. */
+/* meshbits::Status, value for value (core/status.hpp), and the C API's own three. */
 typedef enum mb_status {
   MB_STATUS_OK = 0,
   MB_STATUS_INVALID_ARGUMENT = 1,    /* a parameter outside its documented range, NULL, bad size */
@@ -101,7 +101,7 @@ typedef enum mb_status {
   MB_STATUS_NOT_FOUND = 13,          /* no record of that name / type, or of another type */
   MB_STATUS_CANCELLED = 14,          /* (not returned by this API) */
   MB_STATUS_OUT_OF_MEMORY = 100,     /* an allocation failed; nothing was changed */
-  MB_STATUS_INTERNAL = 101           /* an unexpected exception or a failed internal check (a bug) */
+  MB_STATUS_INTERNAL = 101 /* an unexpected exception or a failed internal check (a bug) */
 } mb_status;
 
 /* Short stable name of a status, e.g. "checksum-mismatch" (the CLI's --json names): static
@@ -132,9 +132,9 @@ MB_API const char* mb_record_type_name(uint32_t type);
 
 /* Reservoir settings: which low bits of which coordinates carry data (docs/format.md section 2). */
 typedef enum mb_settings_mode {
-  MB_SETTINGS_AUTO = 0,      /* as input only: the existing container's, else the default */
-  MB_SETTINGS_FIXED = 1,     /* value = bits per coordinate, 1..23 */
-  MB_SETTINGS_TOLERANCE = 2  /* value = exponent offset, -22..0: at most 2^(e_ref + value) */
+  MB_SETTINGS_AUTO = 0,     /* as input only: the existing container's, else the default */
+  MB_SETTINGS_FIXED = 1,    /* value = bits per coordinate, 1..23 */
+  MB_SETTINGS_TOLERANCE = 2 /* value = exponent offset, -22..0: at most 2^(e_ref + value) */
 } mb_settings_mode;
 
 typedef struct mb_settings {
@@ -168,16 +168,16 @@ MB_API void mb_payload_free(mb_payload* payload);
 
 /* What `meshbits info` prints about a payload. */
 typedef struct mb_payload_info {
-  mb_settings settings;         /* the container's (FIXED or TOLERANCE) */
-  int32_t e_ref;                /* the mesh's reference exponent */
-  uint32_t format_version;      /* of the container (1) */
-  uint64_t bits;                /* bits the container occupies */
-  uint64_t capacity_bits;       /* bits the mesh holds under these settings */
-  size_t groups_used;           /* position groups that hold the container */
-  size_t vertex_count;          /* of the located positions */
+  mb_settings settings;    /* the container's (FIXED or TOLERANCE) */
+  int32_t e_ref;           /* the mesh's reference exponent */
+  uint32_t format_version; /* of the container (1) */
+  uint64_t bits;           /* bits the container occupies */
+  uint64_t capacity_bits;  /* bits the mesh holds under these settings */
+  size_t groups_used;      /* position groups that hold the container */
+  size_t vertex_count;     /* of the located positions */
   size_t record_count;
-  float frame_min[3];           /* the bounding box with the slot bits cleared: the frame */
-  float frame_max[3];           /*   fracture records are quantized in */
+  float frame_min[3]; /* the bounding box with the slot bits cleared: the frame */
+  float frame_max[3]; /*   fracture records are quantized in */
   /* "tolerance 2^-14 (offset -13)" or "fixed 10 bits" (ReservoirSettings::describe()). */
   char settings_string[MB_SETTINGS_STRING_SIZE];
 } mb_payload_info;
@@ -190,18 +190,19 @@ MB_API size_t mb_payload_record_count(const mb_payload* payload);
 
 /* One record as list_records() reports it. */
 typedef struct mb_record_info {
-  uint32_t type;          /* mb_record_type; 5..15: unknown, kept opaque */
-  const char* type_name;  /* mb_record_type_name(type): static */
-  const char* name;       /* borrowed, NUL-terminated, as stored (a hostile file may put any byte,
-                             even NUL, in a name: name_size is the true length; escape it before
-                             printing) */
-  size_t name_size;       /* bytes of name, without the terminating NUL */
-  uint64_t size;          /* body bytes */
+  uint32_t type;         /* mb_record_type; 5..15: unknown, kept opaque */
+  const char* type_name; /* mb_record_type_name(type): static */
+  const char* name;      /* borrowed, NUL-terminated, as stored (a hostile file may put any byte,
+                            even NUL, in a name: name_size is the true length; escape it before
+                            printing) */
+  size_t name_size;      /* bytes of name, without the terminating NUL */
+  uint64_t size;         /* body bytes */
 } mb_record_info;
 
 /* Fills *out with record `index` (container order). Errors: MB_STATUS_INVALID_ARGUMENT (NULL,
  * index >= record count). O(1). */
-MB_API mb_status mb_payload_record_info(const mb_payload* payload, size_t index, mb_record_info* out);
+MB_API mb_status mb_payload_record_info(const mb_payload* payload, size_t index,
+                                        mb_record_info* out);
 
 /* The body of record `index`: *out_data (borrowed, valid until mb_payload_free(); never NULL on
  * success, also for an empty body) and *out_size bytes. A text record's body
@@ -259,9 +260,10 @@ typedef struct mb_cutters mb_cutters;
  * convex needs an exact engine to be checked for folds and is refused here
  * (MB_STATUS_INVALID_ARGUMENT with the element in the message).
  * On success *out_cutters is a new handle (mb_cutters_free()). Errors: MB_STATUS_INVALID_ARGUMENT
- * (NULL, triangle_count 0, a recipe the builders refuse), mb_locate()'s, MB_STATUS_NOT_FOUND,
- * the record's own, MB_STATUS_INVALID_MESH (indices out of range; the mesh was edited since the
- * encode). Cost: O(n log n) + the cutters (volumes: quality^3 noise samples). */
+ * (NULL, a recipe the builders refuse, several fracture records and no name), mb_locate()'s,
+ * MB_STATUS_NOT_FOUND, the record's own, MB_STATUS_INVALID_MESH (no triangles, indices out of
+ * range, the mesh edited since the encode). Cost: O(n log n) + the cutters (volumes: quality^3
+ * noise samples). */
 MB_API mb_status mb_decode_cutters(const float* positions, size_t vertex_count,
                                    const uint32_t* triangles, size_t triangle_count,
                                    const char* name, mb_cutters** out_cutters);
@@ -274,15 +276,15 @@ MB_API size_t mb_cutters_count(const mb_cutters* cutters);
 
 /* One cutter solid. Every pointer is borrowed (valid until mb_cutters_free()). */
 typedef struct mb_cutter {
-  const char* element;         /* the recipe element it comes from: "planes[0]", "cylinders[1]",
-                                  "volumes[0]" (NUL-terminated) */
-  const double* positions;     /* x,y,z per vertex, exact (what the C++ booleans use) */
-  const float* positions_f32;  /* the same rounded to float32 (for WebGL / manifold-3d) */
+  const char* element;        /* the recipe element it comes from: "planes[0]", "cylinders[1]",
+                                 "volumes[0]" (NUL-terminated) */
+  const double* positions;    /* x,y,z per vertex, exact (what the C++ booleans use) */
+  const float* positions_f32; /* the same rounded to float32 (for WebGL / manifold-3d) */
   size_t vertex_count;
-  const uint32_t* triangles;   /* 3 vertex numbers per triangle, counter-clockwise from outside */
+  const uint32_t* triangles; /* 3 vertex numbers per triangle, counter-clockwise from outside */
   size_t triangle_count;
-  uint32_t cells;              /* planes: grid cells per side; cylinders: segments; volumes:
-                                  samples per axis */
+  uint32_t cells; /* planes: grid cells per side; cylinders: segments; volumes:
+                     samples per axis */
 } mb_cutter;
 
 /* Fills *out with cutter `index` (recipe order: planes, cylinders, volumes). Errors:
@@ -330,14 +332,14 @@ MB_API double mb_fragments_input_volume(const mb_fragments* fragments);
 
 /* One fragment. Every pointer is borrowed (valid until mb_fragments_free()). */
 typedef struct mb_fragment {
-  const char* name;           /* "fragment_000", ... (NUL-terminated) */
-  const float* positions;     /* x,y,z per vertex, finite */
+  const char* name;       /* "fragment_000", ... (NUL-terminated) */
+  const float* positions; /* x,y,z per vertex, finite */
   size_t vertex_count;
-  const uint32_t* triangles;  /* 3 vertex numbers per triangle, counter-clockwise = front */
+  const uint32_t* triangles; /* 3 vertex numbers per triangle, counter-clockwise = front */
   size_t triangle_count;
-  const uint8_t* interior;    /* one per triangle: 1 = face created by a cut, 0 = original surface */
-  float offset[3];            /* translation for viewing (mb_fragment_options::explode) */
-  double volume;              /* signed, same origin as mb_fragments_input_volume() */
+  const uint8_t* interior; /* one per triangle: 1 = face created by a cut, 0 = original surface */
+  float offset[3];         /* translation for viewing (mb_fragment_options::explode) */
+  double volume;           /* signed, same origin as mb_fragments_input_volume() */
 } mb_fragment;
 
 /* Fills *out with fragment `index`. Errors: MB_STATUS_INVALID_ARGUMENT (NULL, index out of
@@ -349,12 +351,12 @@ MB_API mb_status mb_fragments_get(const mb_fragments* fragments, size_t index, m
 
 /* A record to embed. Everything is read during the call only. */
 typedef struct mb_record_input {
-  uint32_t type;        /* MB_RECORD_BLOB or MB_RECORD_TEXT (AO and fracture records are written
-                           by their encoders, not here: MB_STATUS_INVALID_ARGUMENT) */
-  const char* name;     /* NUL-terminated printable UTF-8, at most 127 bytes, unique; for a text
-                           record the key */
-  const uint8_t* data;  /* size bytes (a text record's value: UTF-8, no NUL needed); may be NULL
-                           only when size is 0 */
+  uint32_t type;       /* MB_RECORD_BLOB or MB_RECORD_TEXT (AO and fracture records are written
+                          by their encoders, not here: MB_STATUS_INVALID_ARGUMENT) */
+  const char* name;    /* NUL-terminated printable UTF-8, at most 127 bytes; for a text record
+                          the key */
+  const uint8_t* data; /* size bytes (a text record's value: UTF-8, no NUL needed); may be NULL
+                          only when size is 0 */
   size_t size;
 } mb_record_input;
 
@@ -368,38 +370,40 @@ typedef struct mb_embed_options {
 
 /* What mb_embed() wrote. */
 typedef struct mb_embed_report {
-  mb_settings settings;              /* the container's */
-  int32_t e_ref;                     /* the mesh's reference exponent */
-  uint64_t bits;                     /* bits of the whole container written */
-  size_t groups_used;                /* position groups it occupies */
+  mb_settings settings; /* the container's */
+  int32_t e_ref;        /* the mesh's reference exponent */
+  uint64_t bits;        /* bits of the whole container written */
+  size_t groups_used;   /* position groups it occupies */
   size_t coordinates_changed;
-  double measured_displacement[3];   /* largest |new - old| per axis, mesh units */
-  double bound[3];                   /* guaranteed bound per axis for these settings */
-  int replaced_settings;             /* 1: an older container of other settings was destroyed */
+  double measured_displacement[3]; /* largest |new - old| per axis, mesh units */
+  double bound[3];                 /* guaranteed bound per axis for these settings */
+  int replaced_settings;           /* 1: an older container of other settings was destroyed */
   char settings_string[MB_SETTINGS_STRING_SIZE]; /* as in mb_payload_info */
 } mb_embed_report;
 
 /* Adds `records` to the container in `positions` (a record of the same name is replaced in
- * place, the others kept unless options->replace_all) or creates one, and writes it into the slot
- * bits; then reads it back. options NULL: the defaults; report NULL: not reported.
+ * place, the others kept unless options->replace_all; a name repeated within `records`: the
+ * later one replaces the earlier) or creates one, and writes it into the slot bits; then reads it
+ * back. options NULL: the defaults; report NULL: not reported.
  * Guarantee: only slot bits change, each coordinate by at most report->bound[axis]; ON ANY ERROR
  * THE POSITIONS ARE BIT-IDENTICAL TO WHAT THEY WERE.
- * Errors: MB_STATUS_INVALID_ARGUMENT (NULL positions, records NULL with record_count > 0, a record
+ * Errors: MB_STATUS_INVALID_ARGUMENT (NULL positions, no record at all (a container with none
+ * is refused; record_count 0 with replace_all does not clear a mesh), records NULL, a record
  * with NULL name or NULL data and size > 0, a type other than blob/text, invalid settings, a name
- * that is not printable UTF-8 or repeated, text that is not UTF-8, more than 127 records, settings
- * an AO or fracture record in the mesh cannot follow), MB_STATUS_DOES_NOT_FIT, the damaged-payload
- * statuses of mb_locate() unless options->discard_damaged, MB_STATUS_OUT_OF_MEMORY.
- * Cost: O(n log n) + O(container bits); copies the records once. */
+ * that is not printable UTF-8 or longer than 127 bytes, text that is not UTF-8, more than 127
+ * records, settings an AO or fracture record in the mesh cannot follow), MB_STATUS_DOES_NOT_FIT,
+ * the damaged-payload statuses of mb_locate() unless options->discard_damaged,
+ * MB_STATUS_OUT_OF_MEMORY. Cost: O(n log n) + O(container bits); copies the records once. */
 MB_API mb_status mb_embed(float* positions, size_t vertex_count, const mb_record_input* records,
                           size_t record_count, const mb_embed_options* options,
                           mb_embed_report* report);
 
 /* The size query: what mb_embed() would write into. */
 typedef struct mb_capacity {
-  mb_settings settings;       /* those mb_embed() would use (a damaged container counts as none) */
+  mb_settings settings; /* those mb_embed() would use (a damaged container counts as none) */
   int32_t e_ref;
-  uint64_t capacity_bits;     /* bits of the whole container (header + records) */
-  uint64_t max_body_bytes;    /* largest body of one unnamed record alone in the container */
+  uint64_t capacity_bits;  /* bits of the whole container (header + records) */
+  uint64_t max_body_bytes; /* largest body of one unnamed record alone in the container */
   char settings_string[MB_SETTINGS_STRING_SIZE];
 } mb_capacity;
 

@@ -1,0 +1,92 @@
+// meshbits C API (include/meshbits/meshbits.h): fracture cutters, and the fragment handle's
+// accessors. Binds decode_cutters() (fracture/encode_fracture.hpp, meshbits::fracture: no CGAL).
+// mb_decode_fragments() itself is in capi_fragments_cgal.cpp (GPL: links CGAL) or
+// capi_fragments_none.cpp (MB_STATUS_UNSUPPORTED), one of which the build links.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "capi_internal.hpp"
+#include "meshbits/fracture/encode_fracture.hpp"
+#include "meshbits/fracture/fracture_recipe.hpp"
+#include "meshbits/meshbits.h"
+
+using namespace meshbits;
+using namespace meshbits::capi;
+
+extern "C" {
+
+mb_status mb_decode_cutters(const float* positions, size_t vertex_count, const uint32_t* triangles,
+                            size_t triangle_count, const char* name, mb_cutters** out_cutters) {
+  return guarded("mb_decode_cutters", [&]() -> mb_status {
+    if (mb_status s = check_positions("mb_decode_cutters", positions, vertex_count)) return s;
+    if (mb_status s = check_triangles("mb_decode_cutters", triangles, triangle_count)) return s;
+    if (!out_cutters) return invalid("mb_decode_cutters", "out_cutters is NULL");
+    Result<RecipeCutters> r = decode_cutters(position_span(positions, vertex_count),
+                                             {triangles, triangle_count * 3}, name_arg(name));
+    if (!r) return fail(r.error());
+    auto out = std::make_unique<mb_cutters>();
+    out->cutters.resize(r->solids.size());
+    for (size_t i = 0; i < r->solids.size(); ++i) {
+      mb_cutters::Cutter& c = out->cutters[i];
+      SolidMesh& s = r->solids[i];
+      c.element = i < r->elements.size() ? r->elements[i] : std::string();
+      c.cells = i < r->cells.size() ? r->cells[i] : 0;
+      c.positions = std::move(s.positions);
+      c.positions_f32.assign(c.positions.begin(), c.positions.end());  // round to nearest
+      c.triangles = std::move(s.triangles);
+    }
+    *out_cutters = out.release();
+    return MB_STATUS_OK;
+  });
+}
+
+void mb_cutters_free(mb_cutters* cutters) { delete cutters; }
+
+size_t mb_cutters_count(const mb_cutters* cutters) { return cutters ? cutters->cutters.size() : 0; }
+
+mb_status mb_cutters_get(const mb_cutters* cutters, size_t index, mb_cutter* out) {
+  if (!cutters) return invalid("mb_cutters_get", "cutters is NULL");
+  if (!out) return invalid("mb_cutters_get", "out is NULL");
+  if (index >= cutters->cutters.size()) return invalid("mb_cutters_get", "index out of range");
+  const mb_cutters::Cutter& c = cutters->cutters[index];
+  out->element = c.element.c_str();
+  out->positions = c.positions.data();
+  out->positions_f32 = c.positions_f32.data();
+  out->vertex_count = c.positions.size() / 3;
+  out->triangles = c.triangles.data();
+  out->triangle_count = c.triangles.size() / 3;
+  out->cells = c.cells;
+  return MB_STATUS_OK;
+}
+
+void mb_fragments_free(mb_fragments* fragments) { delete fragments; }
+
+size_t mb_fragments_count(const mb_fragments* fragments) {
+  return fragments ? fragments->fragments.size() : 0;
+}
+
+double mb_fragments_input_volume(const mb_fragments* fragments) {
+  return fragments ? fragments->input_volume : 0.0;
+}
+
+mb_status mb_fragments_get(const mb_fragments* fragments, size_t index, mb_fragment* out) {
+  if (!fragments) return invalid("mb_fragments_get", "fragments is NULL");
+  if (!out) return invalid("mb_fragments_get", "out is NULL");
+  if (index >= fragments->fragments.size())
+    return invalid("mb_fragments_get", "index out of range");
+  const FragmentMesh& f = fragments->fragments[index];
+  out->name = f.name.c_str();
+  out->positions = f.positions.data();
+  out->vertex_count = f.positions.size() / 3;
+  out->triangles = f.triangles.data();
+  out->triangle_count = f.triangles.size() / 3;
+  out->interior = f.interior.data();
+  for (size_t a = 0; a < 3; ++a) out->offset[a] = f.offset[a];
+  out->volume = index < fragments->volumes.size() ? fragments->volumes[index] : 0.0;
+  return MB_STATUS_OK;
+}
+
+}  // extern "C"

@@ -8,7 +8,8 @@
 // the same meshes beside the bake alone. BM_BakeAndEncodeAo times the library call the command
 // makes (bake_and_encode_ao: fit check, bake, quantize, embed, read-back) beside bake_ao alone;
 // BM_DecodeAo times the runtime path (decode_ao from the encoded positions) beside a memcpy of
-// those positions.
+// those positions. BM_DecodeAoFile times decode_ao on a file already carrying AO (named by
+// MESHBITS_BENCH_AO_OBJ), for web/bench/wasm_vs_native.mjs.
 //
 //   build/<dir>/bench_ao [--benchmark_filter=Bunny] [--benchmark_repetitions=3]
 #include <benchmark/benchmark.h>
@@ -479,6 +480,41 @@ void BM_DecodeAo(benchmark::State& state, const char* name) {
   state.SetLabel(std::string(name) + ", " + std::to_string(encoded.vertex_count()) + " vertices");
 }
 
+// decode_ao() of a mesh that already carries an AO record, read from the OBJ file named by the
+// environment variable MESHBITS_BENCH_AO_OBJ (skips when unset): web/bench/wasm_vs_native.mjs
+// writes a 1M-vertex one and times the WebAssembly module (locate + AO) on the same file, to print
+// the WASM / native ratio. Single-threaded like the WebAssembly build; min_ms is the fastest run.
+void BM_DecodeAoFile(benchmark::State& state) {
+  const char* path = std::getenv("MESHBITS_BENCH_AO_OBJ");
+  static Mesh mesh;
+  static std::string loaded;
+  if (!path || !*path) {
+    state.SkipWithError("MESHBITS_BENCH_AO_OBJ is not set (web/bench/wasm_vs_native.mjs sets it)");
+    return;
+  }
+  std::string why;
+  if (loaded != path) {
+    if (!meshbits::testing::read_simple_obj(path, mesh, &why)) {
+      state.SkipWithError(why.c_str());
+      return;
+    }
+    loaded = path;
+  }
+  double best = INFINITY;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Result<std::vector<float>> ao = decode_ao(mesh.positions);
+    best = std::min(best, seconds_since(t0));
+    if (!ao) {
+      state.SkipWithError(ao.error().message.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(ao->data());
+  }
+  state.counters["min_ms"] = 1e3 * best;
+  state.counters["vertices"] = static_cast<double>(mesh.vertex_count());
+}
+
 BENCHMARK_CAPTURE(BM_BakeAndEncodeAo, Bunny, "stanford-bunny.obj")
     ->Arg(64)
     ->Arg(256)
@@ -494,6 +530,7 @@ BENCHMARK_CAPTURE(BM_DecodeAo, Bunny, "stanford-bunny.obj")
 BENCHMARK_CAPTURE(BM_DecodeAo, Armadillo, "armadillo.obj")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(BM_DecodeAoFile)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_EncodeAoCommand, Bunny, "stanford-bunny.obj")
     ->Arg(64)
     ->Arg(256)

@@ -162,7 +162,7 @@ function aoMaterial(material, uniform) {
   };
   const key = material.customProgramCacheKey ? material.customProgramCacheKey() : '';
   m.customProgramCacheKey = () => key + '|meshbitsAO';
-  m.userData = { ...material.userData, meshbitsAO: true };
+  m.userData = { ...material.userData, meshbitsAO: uniform };  // setMeshbitsAO() finds it here
   return m;
 }
 
@@ -251,13 +251,17 @@ export async function applyMeshbits(gltf, options = {}) {
   return result;
 }
 
-// Turns the AO term of every mesh under `root` that applyMeshbits() set up on or off (or to an
-// intensity in [0, 1]): a uniform, no shader recompile.
+// Turns the AO term of every mesh under `root` whose material applyMeshbits() made (fragments of
+// fractureMesh() included) on or off, or sets it to an intensity in [0, 1]: a uniform, no shader
+// recompile.
 export function setMeshbitsAO(root, enabled) {
   const v = typeof enabled === 'number' ? enabled : enabled ? 1 : 0;
   root.traverse((obj) => {
-    const u = obj.userData && obj.userData.meshbits && obj.userData.meshbits.aoUniform;
-    if (u) u.value = v;
+    if (!obj.material) return;
+    for (const m of Array.isArray(obj.material) ? obj.material : [obj.material]) {
+      const u = m.userData && m.userData.meshbitsAO;
+      if (u && typeof u === 'object') u.value = v;
+    }
   });
 }
 

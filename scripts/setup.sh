@@ -19,6 +19,10 @@ if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   as_root apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
 (cd tests/validator && npm ci --no-audit --no-fund --loglevel=error)
+# The JS packages of web/ (three.js, manifold-3d, puppeteer-core) and the WebAssembly module
+# web/dist/meshbits.wasm (docs/web.md "WebAssembly").
+(cd web && npm ci --no-audit --no-fund --loglevel=error)
+scripts/build_wasm.sh
 
 jobs=$(nproc)
 for preset in release asan fuzz; do

@@ -13,6 +13,9 @@ MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal
 # The package as a consumer sees it: the examples built against an installed prefix, through
 # pkg-config and through add_subdirectory, and a core-only consumer that needs no heavy dependency.
 JOBS=$jobs scripts/test_package.sh build/release
+# The WebAssembly module and its JS API in Node (bit-exact against the CLI and the native library),
+# the three.js helpers and the demo in headless Chromium (docs/web.md).
+scripts/test_web.sh
 # Short libFuzzer runs of every decoder and reader (crashes, over-reads, UB, round-trip
 # violations): 25 s each, from the seeds meshbits_fuzz_seeds writes from data/ and the saved
 # reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression fails at

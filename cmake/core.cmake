@@ -43,6 +43,9 @@ if(MESHBITS_BUILD_TESTS)
     tests/core/bitstream_test.cpp tests/core/reservoir_test.cpp tests/core/container_test.cpp
     tests/core/float_rounding_test.cpp tests/core/slot_kernels_test.cpp
     tests/core/records_test.cpp tests/core/inspect_test.cpp)
+  # Reed-Solomon and the redundant layout (core/reed_solomon.hpp, core/redundancy.hpp).
+  meshbits_add_test(redundancy_test SOURCES tests/core/redundancy_rs_test.cpp
+    tests/core/redundancy_test.cpp)
   # include/meshbits/meshbits.hpp compiles and works with nothing but the header-only core linked.
   meshbits_add_test(meshbits_header_test SOURCES tests/core/meshbits_header_test.cpp)
   # locate() under the 48 signed axis permutations (core/axis_permutation.hpp).

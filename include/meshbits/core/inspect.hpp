@@ -50,6 +50,8 @@ struct PayloadInspection {
   // (Reservoir::masked_bounds()): the frame fracture records are quantized in (fracture_frame()).
   std::array<std::array<float, 3>, 2> frame{};
   Layout layout;                          // complete, under container.settings: the groups
+  // Set when the container was read from the redundant layout (docs/format.md section 12).
+  std::optional<RedundancyInfo> redundancy;
   std::vector<RecordInspection> records;  // one per container.records[i], same order
 
   const Record& record(size_t i) const { return container.records[i]; }
@@ -83,8 +85,16 @@ inline Result<PayloadInspection> inspect_payload(const Reservoir& res) {
   out.groups_used = located->groups_used;
   out.e_ref = res.stats().e_ref;
   out.vertices = res.vertex_count();
-  out.frame = res.masked_bounds(out.container.settings);
-  out.layout = res.layout(out.container.settings);
+  // A redundant container keeps the slot widths it was written with even when the mesh's e_ref
+  // changed since (its largest coordinates deleted): its layout settings give them.
+  ReservoirSettings widths = out.container.settings;
+  if (located->redundancy) {
+    out.redundancy = located->redundancy;
+    out.e_ref = located->e_ref;
+    widths = located->redundancy->layout_settings;
+  }
+  out.frame = res.masked_bounds(widths);
+  out.layout = res.layout(widths);
   out.capacity_bits = out.layout.capacity_bits;
   out.records.reserve(out.container.records.size());
   for (const Record& r : out.container.records) {

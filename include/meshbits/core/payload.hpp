@@ -19,6 +19,7 @@
 
 #include "meshbits/core/axis_permutation.hpp"
 #include "meshbits/core/container.hpp"
+#include "meshbits/core/redundancy.hpp"
 #include "meshbits/core/reservoir.hpp"
 #include "meshbits/core/status.hpp"
 
@@ -29,6 +30,9 @@ struct LocatedPayload {
   uint64_t bits = 0;        // bits the container occupies
   size_t groups_used = 0;   // groups that hold its bits (the last one possibly in part)
   int e_ref = 0;            // the mesh's reference exponent: settings.describe(e_ref)
+  // Set when the container was read from the redundant layout (docs/format.md section 12); then
+  // bits and groups_used are those of the whole layout and e_ref is the one stored with it.
+  std::optional<RedundancyInfo> redundancy;
   // How the file's axes were relabelled since the encode (locate(), docs/format.md section 6):
   // the container was read from axes.unmap(positions). Identity for read_payload().
   AxisPermutation axes;
@@ -36,7 +40,10 @@ struct LocatedPayload {
 
 // Finds and reads the container. Errors: kNoPayload (no candidate holds a valid header),
 // kUnsupportedVersion, kTruncated, kChecksumMismatch, kMalformedRecord (see container.hpp).
-inline Result<LocatedPayload> read_payload(const Reservoir& res) {
+// When no candidate of the plain layout holds a valid header and `try_redundant` (default), it
+// tries the redundant layout (read_redundant(), redundancy.hpp): a file with a plain container
+// reads exactly as without it.
+inline Result<LocatedPayload> read_payload(const Reservoir& res, bool try_redundant = true) {
   using R = Result<LocatedPayload>;
   if (res.stats().e_ref == INT_MIN) return R(Status::kNoPayload, "no coordinate of this mesh can carry data");
   for (const ReservoirSettings s : candidate_settings()) {
@@ -69,6 +76,19 @@ inline Result<LocatedPayload> read_payload(const Reservoir& res) {
       return out;
     }
   }
+  if (try_redundant) {
+    Result<RedundantPayload> red = read_redundant(res);
+    if (red.ok()) {
+      LocatedPayload out;
+      out.container = std::move(red->container);
+      out.bits = red->bits;
+      out.groups_used = red->groups;
+      out.e_ref = red->e_ref;
+      out.redundancy = red->info;
+      return out;
+    }
+    if (red.status() != Status::kNoPayload) return R(red.error());
+  }
   return R(Status::kNoPayload, "no meshbits payload found (no candidate layout holds a valid header)");
 }
 
@@ -80,6 +100,7 @@ struct WriteReport {
   std::array<double, 3> measured_displacement{};  // max |new - old| per axis
   DisplacementBound bound;                        // guaranteed bound for the settings
   bool replaced_settings = false;                 // an older container of other settings was destroyed
+  std::optional<RedundancyInfo> redundancy;       // set when written in the redundant layout
 };
 
 // Writes `c` into the positions, which must be the ones `res` was built from (3 floats per
@@ -145,6 +166,11 @@ struct EmbedOptions {
   bool replace_all = false;
   // Overwrite a payload that is present but damaged (checksum/truncation) instead of failing.
   bool discard_damaged = false;
+  // Parity fraction of the redundant layout (docs/format.md section 12), kMinRedundancy..
+  // kMaxRedundancy (kDefaultRedundancy = 0.5 is a sensible choice); 0 writes the plain layout.
+  // Unset: the layout of the container already in the mesh (a redundant one keeps its parity
+  // fraction), else plain.
+  std::optional<double> redundancy;
 };
 
 // Adds `records` to the container in the mesh (replacing records of the same name), or creates
@@ -166,15 +192,30 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
                                  found.error().message +
                                  "); to overwrite it, embed with the option to discard a damaged payload");
   }
+  // A redundant container found with another e_ref (its largest coordinates were deleted) keeps
+  // its slot widths: the settings that give them on the mesh as it is.
+  std::optional<ReservoirSettings> existing_settings;
+  if (existing) {
+    existing_settings = existing->redundancy ? existing->redundancy->layout_settings
+                                             : existing->container.settings;
+  }
+  const double redundancy =
+      options.redundancy ? *options.redundancy
+                         : (existing && existing->redundancy ? existing->redundancy->parity_fraction() : 0.0);
+  if (redundancy != 0 && !(redundancy >= kMinRedundancy && redundancy <= kMaxRedundancy)) {
+    return R(Status::kInvalidArgument, "redundancy must be 0 (none) or a parity fraction from 0.05 to 0.9");
+  }
   Container c;
   c.settings = options.settings ? *options.settings
-                                : (existing ? existing->container.settings : res.default_settings());
+                                : (existing_settings ? *existing_settings : res.default_settings());
   if (!c.settings.valid()) return R(Status::kInvalidArgument, "invalid reservoir settings");
   if (existing && !options.replace_all) c.records = existing->container.records;
   for (Record& r : records) c.put(std::move(r));
   if (Result<void> v = validate(c); !v.ok()) return R(v.error());
 
-  const bool replace = existing && !(existing->container.settings == c.settings);
+  const bool replace = existing && !(*existing_settings == c.settings);
+  // A redundant container is destroyed before anything else is written over it (section 12).
+  const bool destroy_redundant = existing && existing->redundancy && (replace || redundancy == 0);
   if (replace) {
     // AO values are per group and fracture geometry is quantized in the masked bounding box: both
     // depend on the settings, so they cannot be carried over to other settings.
@@ -182,23 +223,45 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
       if (r.type == RecordType::kAo || r.type == RecordType::kFracture) {
         return R(Status::kInvalidArgument,
                  std::string("the mesh carries a ") + record_type_name(r.type) + " record ('" + r.name +
-                     "') tied to its current settings (" + existing->container.settings.describe(res.stats().e_ref) +
+                     "') tied to its current settings (" + existing_settings->describe(res.stats().e_ref) +
                      "); embed with those settings, or re-create that record after changing them");
       }
     }
   }
   Result<WriteReport> rep = Result<WriteReport>(Status::kInvalidArgument, "unset");
-  if (replace) {
+  auto write = [&](const Reservoir& target) -> Result<WriteReport> {
+    if (redundancy == 0) return write_payload(xyz, target, c);
+    Result<RedundancyInfo> info = write_redundant(xyz, target, c, redundancy);
+    if (!info) return R(info.error());
+    WriteReport out;
+    out.settings = c.settings;
+    out.bits = info->layout_bits;
+    out.groups_used = target.layout(c.settings).group_count();
+    out.bound = target.max_displacement(c.settings);
+    out.redundancy = *info;
+    // Check what was written by locating and reading it back.
+    Result<LocatedPayload> back = read_payload(Reservoir(xyz));
+    if (!back || !back->redundancy || !(back->container.settings == c.settings) ||
+        back->container.records != c.records) {
+      return R(Status::kInvalidMesh, "internal check failed: the written redundant payload does not read back");
+    }
+    return out;
+  };
+  if (destroy_redundant) {
+    destroy_redundant_preamble(xyz, res, *existing_settings);
+  } else if (replace && !existing->redundancy) {
     // Destroy the old header (invert its magic) so that only the new container validates; the
     // grouping under the new settings must then be computed from the changed positions.
     const Layout old = res.layout(existing->container.settings, 16);
     std::vector<uint8_t> magic = read_slots(res.bits(), old, 16);
     for (uint8_t& b : magic) b = static_cast<uint8_t>(~b);
     write_slots(xyz, old, magic, 16);
+  }
+  if (destroy_redundant || replace) {
     const Reservoir changed(xyz);
-    rep = write_payload(xyz, changed, c);
+    rep = write(changed);
   } else {
-    rep = write_payload(xyz, res, c);
+    rep = write(res);
   }
   if (!rep.ok()) {
     restore();
@@ -206,7 +269,7 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
   }
   rep->replaced_settings = replace;
   if (replace) {  // the destroyed header moved bits of the old settings too
-    const DisplacementBound old_bound = res.max_displacement(existing->container.settings);
+    const DisplacementBound old_bound = res.max_displacement(*existing_settings);
     for (size_t a = 0; a < 3; ++a) rep->bound.axis[a] = std::max(rep->bound.axis[a], old_bound.axis[a]);
   }
   measure_change(xyz, res.bits(), *rep);

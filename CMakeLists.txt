@@ -75,6 +75,7 @@ include(cmake/core.cmake)      # header-only core: reservoir, bitstream, contain
 include(cmake/io.cmake)        # exact glTF / OBJ I/O (tinygltf)
 include(cmake/ao.cmake)        # ambient occlusion baker (Embree)
 include(cmake/fracture.cmake)  # recipes, fracture record, cutters, fragments; CGAL engine apart
+include(cmake/render.cmake)    # headless rendering, PNG, image/geometry comparison (Embree)
 include(cmake/capi.cmake)      # the C API (meshbits.h) over the use-case API
 include(cmake/cli.cmake)       # the meshbits command-line tool and its end-to-end tests
 include(cmake/install.cmake)   # install rules, meshbitsConfig.cmake, meshbits-core.pc

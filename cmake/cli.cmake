@@ -27,4 +27,6 @@ target_compile_definitions(meshbits PRIVATE MESHBITS_VERSION="${PROJECT_VERSION}
 if(MESHBITS_BUILD_TESTS)
   meshbits_add_cli_test(cli_test SOURCES tests/cli/cli_test.cpp LIBS meshbits_io)
   meshbits_add_cli_test(safety_cli_test SOURCES tests/cli/safety_cli_test.cpp LIBS meshbits_io)
+  # --redundancy end to end: gltf-transform simplify on the shared samples (tests/validator's npm).
+  meshbits_add_cli_test(redundancy_cli_test SOURCES tests/cli/redundancy_cli_test.cpp)
 endif()

@@ -56,6 +56,8 @@ if(MESHBITS_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_executable(bench_reservoir bench/reservoir_bench.cpp)
   target_link_libraries(bench_reservoir PRIVATE meshbits_core meshbits_warnings benchmark::benchmark)
+  add_executable(bench_redundancy bench/redundancy_bench.cpp)
+  target_link_libraries(bench_redundancy PRIVATE meshbits_core meshbits_warnings benchmark::benchmark)
 endif()
 
 # libFuzzer targets (clang only): configure with -DMESHBITS_BUILD_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++.

@@ -1,7 +1,8 @@
 // meshbits embed FILE -o OUT (--file PATH | --text STRING) [--name NAME] [--tolerance EPS | --bits
-// K]
+// K] [--redundancy[=R]]
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <iostream>
 
 #include "cli.hpp"
@@ -12,6 +13,7 @@ namespace {
 
 struct EmbedArgs {
   std::string input, output, file, text, name;
+  std::string redundancy;  // --redundancy[=R]: the parity fraction as typed
   double tolerance = 0;
   int bits = 0;
   bool replace_all = false, discard_damaged = false, overwrite = false, json = false, quiet = false;
@@ -43,6 +45,18 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
   opt.replace_all = a.replace_all;
   opt.discard_damaged = a.discard_damaged;
   if (cmd.count("--bits")) opt.settings = ReservoirSettings::fixed(a.bits);
+  if (cmd.count("--redundancy")) {
+    // "0" writes the plain layout; otherwise a parity fraction in [0.05, 0.9].
+    char* end = nullptr;
+    const double r = std::strtod(a.redundancy.c_str(), &end);
+    if (a.redundancy.empty() || *end != '\0' ||
+        !(r == 0 || (r >= kMinRedundancy && r <= kMaxRedundancy))) {
+      std::string m = "--redundancy needs 0 or a parity fraction from 0.05 to 0.9 (--redundancy=";
+      m.append(a.redundancy).append(")");
+      return usage_error(m);
+    }
+    opt.redundancy = r;
+  }
   if (cmd.count("--tolerance")) {
     Result<ReservoirSettings> s = tolerance_settings(stats, a.tolerance);
     if (!s.ok()) return fail(a.input, s.error());
@@ -78,7 +92,10 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
     std::string hint;
     switch (rep.status()) {
       case Status::kDoesNotFit:
-        hint = "use a smaller payload, a larger --tolerance, or more --bits";
+        hint = opt.redundancy.value_or(0) > 0
+                   ? "use a smaller payload, a lower --redundancy, a larger --tolerance, or more "
+                     "--bits"
+                   : "use a smaller payload, a larger --tolerance, or more --bits";
         break;
       case Status::kChecksumMismatch:
       case Status::kTruncated:
@@ -109,6 +126,22 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
                         {"measured_displacement", rep->measured_displacement},
                         {"max_displacement", rep->bound.axis},
                         {"replaced_settings", rep->replaced_settings}};
+    if (const auto& red = rep->redundancy) {
+      j["redundancy"] = {{"parity_fraction", red->parity_fraction()},
+                         {"codewords", red->codewords},
+                         {"codeword_length", red->length},
+                         {"parity_symbols", red->parity},
+                         {"symbols", red->symbols},
+                         {"cells", red->cells},
+                         {"unheld_symbols", red->unheld_symbols},
+                         {"layout_bits", red->layout_bits},
+                         {"container_bits", red->container_bits},
+                         {"capacity_bits", red->capacity_bits},
+                         {"capacity_bytes_estimate", red->capacity_bytes_estimate()},
+                         {"cost_ratio", red->cost_ratio()}};
+    } else {
+      j["redundancy"] = nullptr;
+    }
     std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else if (!a.quiet) {
     std::cout << "embedded '" << name << "' (" << format_bytes(body) << ") into " << a.output
@@ -119,6 +152,12 @@ int run_embed(const EmbedArgs& a, const CLI::App& cmd) {
                      std::max({rep->measured_displacement[0], rep->measured_displacement[1],
                                rep->measured_displacement[2]}))
               << " (bound " << format_number(rep->bound.max()) << ")\n";
+    if (const auto& red = rep->redundancy) {
+      std::cout << "redundancy: " << red->describe() << "; capacity cost x"
+                << format_number(red->cost_ratio()) << " (holds about "
+                << format_bytes(red->capacity_bytes_estimate()) << " of container against "
+                << format_bytes(red->capacity_bits / 8) << " plain)\n";
+    }
   }
   return kExitOk;
 }
@@ -144,14 +183,22 @@ void add_embed(CLI::App& app, Commands& out) {
   auto* bits = cmd->add_option("--bits", a->bits, "Fixed bits per coordinate instead (1..23)")
                    ->check(CLI::Range(1, 23));
   tol->excludes(bits);
+  std::string redundancy_flag = "--redundancy{";
+  redundancy_flag.append(std::to_string(kDefaultRedundancy).substr(0, 3)).append("}");
+  cmd->add_flag(
+      redundancy_flag, a->redundancy,
+      "Write the redundant layout (docs/format.md section 12), which survives deleted "
+      "vertices and flipped bits: --redundancy=R with R the parity fraction, 0.05..0.9 "
+      "(default 0.5 when given alone; 0: the plain layout). Costs about 3-4x the capacity");
   add_record_write_flags(*cmd, a->replace_all, a->discard_damaged, a->overwrite);
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
   cmd->footer(
       "Records already in the mesh are kept (one with the same name is replaced) and keep their "
       "settings\n"
-      "unless --tolerance/--bits is given. Default tolerance: 2^(floor(log2(bbox diagonal)) - "
-      "14).");
+      "unless --tolerance/--bits is given, and their layout (plain or redundant) unless "
+      "--redundancy is given.\n"
+      "Default tolerance: 2^(floor(log2(bbox diagonal)) - 14).");
   out.push_back({cmd, [a, cmd] { return run_embed(*a, *cmd); }});
 }
 

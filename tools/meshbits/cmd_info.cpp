@@ -103,6 +103,23 @@ void print_info_json(const std::string& path, const MeshFile& file, const MeshIn
                         {"bits", payload->bits},
                         {"groups", payload->groups_used},
                         {"settings", payload->container.settings.describe(payload->e_ref)}};
+    if (const auto& red = payload->redundancy) {
+      p["redundancy"] = {{"parity_fraction", red->parity_fraction()},
+                         {"codewords", red->codewords},
+                         {"codeword_length", red->length},
+                         {"parity_symbols", red->parity},
+                         {"symbols", red->symbols},
+                         {"cells", red->cells},
+                         {"layout_bits", red->layout_bits},
+                         {"container_bits", red->container_bits},
+                         {"capacity_bits", red->capacity_bits},
+                         {"capacity_bytes_estimate", red->capacity_bytes_estimate()},
+                         {"cost_ratio", red->cost_ratio()},
+                         {"erased_symbols", red->erased_symbols},
+                         {"corrected_symbols", red->corrected_symbols}};
+    } else {
+      p["redundancy"] = nullptr;
+    }
     p["records"] = nlohmann::json::array();
     for (size_t i = 0; i < payload->records.size(); ++i) {
       p["records"].push_back(record_json(payload->record(i)));
@@ -151,6 +168,13 @@ void print_info_text(const std::string& path, const MeshFile& file, const MeshIn
     o << "payload:      " << c.records.size() << " record" << (c.records.size() == 1 ? "" : "s")
       << ", " << payload->bits << " bits in " << payload->groups_used << " groups, "
       << c.settings.describe(payload->e_ref) << "\n";
+    if (const auto& red = payload->redundancy) {
+      o << "redundancy:   " << red->describe() << "; capacity cost x"
+        << format_number(red->cost_ratio()) << " (holds about "
+        << format_bytes(red->capacity_bytes_estimate()) << " of container against "
+        << format_bytes(red->capacity_bits / 8) << " plain); " << red->erased_symbols
+        << " symbols erased, " << red->corrected_symbols << " repaired\n";
+    }
     for (size_t i = 0; i < c.records.size(); ++i) {
       const std::string fracture = describe_fracture_record(*payload, i);
       const std::string ao = describe_ao_record(payload->records[i]);

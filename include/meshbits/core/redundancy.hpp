@@ -262,50 +262,90 @@ inline Result<RedundantPayload> read_redundant(const Reservoir& res) {
     const Area area = area_of(lay);
     const std::vector<uint8_t> stream = read_slots(res.bits(), lay, lay.capacity_bits);
     const uint64_t symbols = uint64_t{words} * n;
-    std::vector<uint64_t> cells;  // symbol << 8 | value
-    uint64_t pos = area.bits;
-    for (size_t g = area.groups; g < lay.group_count(); ++g) {
-      const uint64_t w = group_bits(lay, g);
-      const uint64_t h = group_hash(res.bits(), lay, g);
-      for (uint64_t j = 0; j < w / kCellBits; ++j) {
-        cells.push_back((cell_symbol(h, j, symbols) << 8) | get_byte(stream, pos + kCellBits * j));
-      }
-      pos += w;
-    }
-    std::sort(cells.begin(), cells.end());
+    // The cells' votes: a table of counts per (symbol, value) for up to kVoteTableSymbols symbols
+    // (one pass, no sort), else (symbol, value) pairs sorted. Same result: per symbol, the value
+    // most cells hold; none or a tie erases it.
     std::vector<uint8_t> value(symbols, 0);
     std::vector<bool> held(symbols, false);
-    uint64_t unheld = symbols;
-    for (size_t i = 0; i < cells.size();) {
-      const uint64_t s = cells[i] >> 8;
-      size_t best = 0, best_count = 0;
-      bool tie = false;
-      size_t j = i;
-      while (j < cells.size() && (cells[j] >> 8) == s) {
-        size_t e = j;
-        while (e < cells.size() && cells[e] == cells[j]) ++e;
-        if (e - j > best_count) {
-          best_count = e - j;
-          best = j;
-          tie = false;
-        } else if (e - j == best_count) {
-          tie = true;
+    uint64_t unheld = 0, cell_count = 0;
+    constexpr uint64_t kVoteTableSymbols = 8192;
+    if (symbols <= kVoteTableSymbols) {
+      std::vector<uint32_t> votes(symbols * 256, 0);
+      uint64_t pos = area.bits;
+      for (size_t g = area.groups; g < lay.group_count(); ++g) {
+        const uint64_t w = group_bits(lay, g);
+        const uint64_t h = group_hash(res.bits(), lay, g);
+        for (uint64_t j = 0; j < w / kCellBits; ++j, ++cell_count) {
+          ++votes[cell_symbol(h, j, symbols) * 256 + get_byte(stream, pos + kCellBits * j)];
         }
-        j = e;
+        pos += w;
       }
-      --unheld;
-      if (!tie) {
-        held[s] = true;
-        value[s] = static_cast<uint8_t>(cells[best] & 0xFF);
+      for (uint64_t sy = 0; sy < symbols; ++sy) {
+        const uint32_t* v = &votes[sy * 256];
+        uint32_t best = 0;
+        unsigned at = 0;
+        bool tie = false;
+        for (unsigned x = 0; x < 256; ++x) {
+          if (v[x] > best) {
+            best = v[x];
+            at = x;
+            tie = false;
+          } else if (v[x] == best && best > 0) {
+            tie = true;
+          }
+        }
+        if (best == 0) ++unheld;
+        if (best > 0 && !tie) {
+          held[sy] = true;
+          value[sy] = static_cast<uint8_t>(at);
+        }
       }
-      i = j;
+    } else {
+      std::vector<uint64_t> cells;  // symbol << 8 | value
+      uint64_t pos = area.bits;
+      for (size_t g = area.groups; g < lay.group_count(); ++g) {
+        const uint64_t w = group_bits(lay, g);
+        const uint64_t h = group_hash(res.bits(), lay, g);
+        for (uint64_t j = 0; j < w / kCellBits; ++j) {
+          cells.push_back((cell_symbol(h, j, symbols) << 8) |
+                          get_byte(stream, pos + kCellBits * j));
+        }
+        pos += w;
+      }
+      cell_count = cells.size();
+      std::sort(cells.begin(), cells.end());
+      unheld = symbols;
+      for (size_t i = 0; i < cells.size();) {
+        const uint64_t sy = cells[i] >> 8;
+        size_t best = 0, best_count = 0;
+        bool tie = false;
+        size_t j = i;
+        while (j < cells.size() && (cells[j] >> 8) == sy) {
+          size_t e = j;
+          while (e < cells.size() && cells[e] == cells[j]) ++e;
+          if (e - j > best_count) {
+            best_count = e - j;
+            best = j;
+            tie = false;
+          } else if (e - j == best_count) {
+            tie = true;
+          }
+          j = e;
+        }
+        --unheld;
+        if (!tie) {
+          held[sy] = true;
+          value[sy] = static_cast<uint8_t>(cells[best] & 0xFF);
+        }
+        i = j;
+      }
     }
     RedundancyInfo info;
     info.codewords = words;
     info.length = n;
     info.parity = p;
     info.symbols = symbols;
-    info.cells = cells.size();
+    info.cells = cell_count;
     info.area_bits = area.bits;
     info.layout_bits = area.bits + kCellBits * info.cells;
     info.capacity_bits = lay.capacity_bits;

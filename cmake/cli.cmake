@@ -1,8 +1,9 @@
 # The meshbits command-line tool (tools/meshbits: one file per command, main.cpp dispatches),
 # its end-to-end tests (tests/cli). It needs every module, including the CGAL engine (so the
 # binary is GPL-3.0-or-later: README, "Licence").
-if(MESHBITS_BUILD_CLI AND NOT (MESHBITS_WITH_IO AND MESHBITS_WITH_AO AND MESHBITS_WITH_FRACTURE AND MESHBITS_WITH_CGAL))
-  message(STATUS "meshbits: the CLI needs io, ao, fracture and CGAL: MESHBITS_BUILD_CLI turned off")
+if(MESHBITS_BUILD_CLI AND NOT (MESHBITS_WITH_IO AND MESHBITS_WITH_AO AND MESHBITS_WITH_FRACTURE AND MESHBITS_WITH_CGAL
+                               AND MESHBITS_WITH_RENDER))
+  message(STATUS "meshbits: the CLI needs io, ao, fracture, CGAL and render: MESHBITS_BUILD_CLI turned off")
   set(MESHBITS_BUILD_CLI OFF)
 endif()
 if(NOT MESHBITS_BUILD_CLI)
@@ -19,8 +20,10 @@ add_executable(meshbits
   tools/meshbits/cmd_extract.cpp
   tools/meshbits/cmd_fracture.cpp
   tools/meshbits/cmd_ao.cpp
-  tools/meshbits/cmd_decode.cpp)
+  tools/meshbits/cmd_decode.cpp
+  tools/meshbits/cmd_render.cpp)
 target_link_libraries(meshbits PRIVATE meshbits_io meshbits_ao meshbits_fracture meshbits_boolean_cgal
+  meshbits_render
   CLI11::CLI11 nlohmann_json::nlohmann_json meshbits_warnings)
 target_compile_definitions(meshbits PRIVATE MESHBITS_VERSION="${PROJECT_VERSION}")
 

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "cli.hpp"
+#include "cmd_render.hpp"
 
 #ifndef MESHBITS_VERSION
 #define MESHBITS_VERSION "0.0.0"
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
   add_fracture(app, commands);
   add_encode_ao(app, commands);
   add_decode(app, commands);
+  add_render(app, commands);
+  add_compare(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -27,6 +27,8 @@ meshbits_add_library(fracture
   src/fracture/marching_cubes.cpp
   src/fracture/solid_check.cpp
   src/fracture/fragments.cpp
+  src/fracture/fracture_surface.cpp
+  src/fracture/prepare_mesh.cpp
   src/fracture/repair_solid.cpp
   src/fracture/encode_fracture.cpp)
 target_link_libraries(meshbits_fracture
@@ -79,6 +81,9 @@ if(MESHBITS_BUILD_TESTS)
     if(MESHBITS_WITH_IO)
       # Recipe -> record in the mesh -> recipe -> cutters -> fragments, in the library.
       meshbits_add_test(fracture_int_test SOURCES tests/fracture/fracture_int_test.cpp
+        LIBS meshbits_boolean_cgal meshbits_io)
+      # Duplicate triangles, overlapping closed parts, surface mode (issue 9, section 4).
+      meshbits_add_test(real_world_test SOURCES tests/fracture/real_world_test.cpp
         LIBS meshbits_boolean_cgal meshbits_io)
       # The same through the meshbits binary (encode-fracture, fracture), on data/ and ../shared.
       meshbits_add_cli_test(fracture_cli_test SOURCES tests/cli/fracture_cli_test.cpp

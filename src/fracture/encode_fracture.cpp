@@ -107,6 +107,32 @@ Vec3d centroid(const SolidMesh& m, const Vec3d& origin, double& volume) {
   return {origin[0] + c[0] / v, origin[1] + c[1] / v, origin[2] + c[2] / v};
 }
 
+// The explode rule's ingredients (DecodeFractureOptions::explode): the vector area of the faces
+// that came from the input surface, and the area of the cut faces.
+struct ExplodeDirection {
+  Vec3d area{0, 0, 0};
+  double cut_area = 0;
+  double length() const {
+    return std::sqrt(area[0] * area[0] + area[1] * area[1] + area[2] * area[2]);
+  }
+};
+ExplodeDirection explode_direction(const SolidMesh& m) {
+  ExplodeDirection d;
+  for (size_t t = 0; t < m.triangle_count(); ++t) {
+    const Vec3d a = m.vertex(m.triangles[3 * t]), b = m.vertex(m.triangles[3 * t + 1]),
+                c = m.vertex(m.triangles[3 * t + 2]);
+    const Vec3d u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const Vec3d n{(u[1] * v[2] - u[2] * v[1]) / 2, (u[2] * v[0] - u[0] * v[2]) / 2,
+                  (u[0] * v[1] - u[1] * v[0]) / 2};
+    if (m.is_interior(t)) {
+      d.cut_area += std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    } else {
+      for (int k = 0; k < 3; ++k) d.area[k] += n[k];
+    }
+  }
+  return d;
+}
+
 std::string fragment_name(size_t i, size_t count) {
   const size_t digits = std::max<size_t>(3, std::to_string(count == 0 ? 0 : count - 1).size());
   const std::string number = std::to_string(i);
@@ -131,6 +157,17 @@ Result<FoundRecipe> find_and_decode(std::span<const float> positions, std::strin
                                        " floats is not a multiple of 3 (x, y, z per vertex)"});
   const Reservoir res(positions);
   Result<LocatedPayload> payload = read_payload(res);
+  if (!payload) {
+    // The frame of a fracture record is the encode's: a relabelled file is refused, not decoded
+    // in the wrong frame (docs/format.md section 6).
+    if (Result<LocatedPayload> other = locate_relabelled(positions); other) {
+      std::string m = "the payload was found with the file's axes relabelled ";
+      m += other->axes.describe();
+      m += " since the encode; fracture records are not decoded from a relabelled file (relabel "
+           "the axes back first, e.g. export with the up axis the file was encoded with)";
+      return failing(FractureStep::kPayload, {Status::kUnsupported, m});
+    }
+  }
   if (!payload) return failing(FractureStep::kPayload, payload.error());
   const Container& c = payload->container;
   Result<const Record*> rec = find_record(c, RecordType::kFracture, name);
@@ -158,8 +195,10 @@ Result<EncodeFractureReport> encode_fracture(MeshRef mesh, const Recipe& recipe,
                    {Status::kInvalidMesh, std::to_string(bad) + " position coordinate" +
                                               (bad == 1 ? " is" : "s are") + " NaN or infinite"});
   const SolidMesh solid = solid_of(xyz, mesh.triangles);
-  if (Result<void> ok = check_solid(solid, engine, "mesh"); !ok)
-    return failing(FractureStep::kMesh, ok.error());
+  PrepareMeshOptions po;
+  po.surface = options.surface;
+  Result<PreparedMesh> prepared = prepare_mesh(solid, engine, po);
+  if (!prepared) return failing(FractureStep::kMesh, prepared.error());
   const BoundingBox mesh_box = to_bbox(bounds(solid));
   if (Result<void> ok = validate_recipe(recipe, &mesh_box); !ok)
     return failing(FractureStep::kRecipe, ok.error());
@@ -230,6 +269,7 @@ Result<EncodeFractureReport> encode_fracture(MeshRef mesh, const Recipe& recipe,
   out.record_bytes = record_bytes;
   out.cutter_triangles = cutters->triangle_count();
   out.cutters_ms = cutters_ms;
+  out.repair = std::move(prepared->report);
   return out;
 }
 
@@ -263,10 +303,10 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
                                         FractureFailure* failure) {
   const Failing failing(failure);
   if (failure) *failure = {};
-  if (!std::isfinite(options.explode) || std::fabs(options.explode) > 1e30)
-    return failing(
-        FractureStep::kOptions,
-        {Status::kInvalidArgument, "explode must be a finite distance of at most 1e30 mesh units"});
+  if (!std::isfinite(options.explode) || std::fabs(options.explode) > 1000)
+    return failing(FractureStep::kOptions,
+                   {Status::kInvalidArgument,
+                    "explode must be a finite factor of the mesh's diagonal, at most 1000"});
   DecodedFracture out;
   auto t0 = Clock::now();
   Result<FoundRecipe> found = find_and_decode(positions, options.name, failing);
@@ -279,8 +319,11 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
   if (Result<void> ok = check_arrays(positions, triangles); !ok)
     return failing(FractureStep::kMesh, ok.error());
   const SolidMesh solid = solid_of(positions, triangles);
-  if (Result<void> ok = check_solid(solid, engine, "mesh"); !ok)
-    return failing(FractureStep::kMesh, ok.error());
+  PrepareMeshOptions po;
+  po.surface = options.surface;
+  Result<PreparedMesh> prepared = prepare_mesh(solid, engine, po);
+  if (!prepared) return failing(FractureStep::kMesh, prepared.error());
+  out.repair = prepared->report;
   out.mesh_triangles = solid.triangle_count();
   out.ms.check_mesh = ms_since(t0);
 
@@ -293,36 +336,82 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
 
   t0 = Clock::now();
   FractureOptions fo = options.fracture;
-  fo.check_input = false;  // check_solid() above
-  Result<std::vector<SolidMesh>> fragments =
-      fracture_with_recipe_cutters(solid, *cutters, engine, fo);
-  if (!fragments) return failing(FractureStep::kFracture, fragments.error());
+  fo.check_input = false;  // prepare_mesh() above
+  std::vector<SolidMesh> fragments;
+  std::vector<uint32_t> first_of_part;  // fragment index where each part's fragments start
+  const size_t part_count = prepared->parts.size();
+  for (size_t p = 0; p < part_count; ++p) {
+    const MeshPart& part = prepared->parts[p];
+    // The cutters that reach this part (fracture() refuses one whose box misses the mesh's).
+    const Box3 box = bounds(part.mesh);
+    RecipeCutters subset;
+    const RecipeCutters* use = &*cutters;
+    if (part_count > 1) {
+      for (size_t j = 0; j < cutters->solids.size(); ++j)
+        if (bounds(cutters->solids[j]).overlaps(box)) {
+          subset.solids.push_back(cutters->solids[j]);
+          subset.elements.push_back(cutters->elements[j]);
+          subset.cells.push_back(cutters->cells[j]);
+        }
+      use = &subset;
+    }
+    Result<std::vector<SolidMesh>> pieces =
+        part.solid ? fracture_with_recipe_cutters(part.mesh, *use, engine, fo)
+                   : fracture_surface(part.mesh, use->solids, engine, fo);
+    if (!pieces) {
+      Error e = pieces.error();
+      if (part_count > 1)
+        e.message = std::string("part ")
+                        .append(std::to_string(p + 1))
+                        .append(" of ")
+                        .append(std::to_string(part_count))
+                        .append(": ")
+                        .append(e.message);
+      return failing(FractureStep::kFracture, std::move(e));
+    }
+    first_of_part.push_back(static_cast<uint32_t>(fragments.size()));
+    for (SolidMesh& f : *pieces) {
+      fragments.push_back(std::move(f));
+      out.parts.push_back(static_cast<uint32_t>(p));
+      out.sealed.push_back(part.solid ? 1 : 0);
+    }
+  }
+  first_of_part.push_back(static_cast<uint32_t>(fragments.size()));
   out.ms.fracture = ms_since(t0);
 
   t0 = Clock::now();
-  const Vec3d origin = bounds(solid).center();
-  const Vec3d mesh_centre = centroid(solid, origin, out.input_volume);
-  out.fragments.resize(fragments->size());
-  out.volumes.resize(fragments->size());
-  for (size_t i = 0; i < fragments->size(); ++i) {
-    const SolidMesh& f = (*fragments)[i];
+  const Box3 mesh_box = bounds(solid);
+  const Vec3d origin = mesh_box.center();
+  const double diagonal = mesh_box.diagonal();
+  for (const MeshPart& part : prepared->parts) {
+    double v = 0;
+    if (part.solid) centroid(part.mesh, origin, v);
+    out.input_volume += v;
+  }
+  out.fragments.resize(fragments.size());
+  out.volumes.assign(fragments.size(), 0);
+  for (size_t i = 0; i < fragments.size(); ++i) {
+    const SolidMesh& f = fragments[i];
     FragmentMesh& fm = out.fragments[i];
-    fm.name = fragment_name(i, fragments->size());
+    fm.name = fragment_name(i, fragments.size());
     fm.positions.resize(f.positions.size());
     for (size_t k = 0; k < f.positions.size(); ++k)
       fm.positions[k] = static_cast<float>(f.positions[k]);
     fm.triangles = f.triangles;
     fm.interior.resize(f.triangle_count());
     for (size_t t = 0; t < f.triangle_count(); ++t) fm.interior[t] = f.is_interior(t) ? 1 : 0;
-    const Vec3d cf = centroid(f, origin, out.volumes[i]);
-    if (options.explode != 0) {
-      const double d[3] = {cf[0] - mesh_centre[0], cf[1] - mesh_centre[1], cf[2] - mesh_centre[2]};
-      const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (len > 0) {
-        float off[3];  // through a float array (GCC 12 SLP trap, STYLE.md)
-        for (int k = 0; k < 3; ++k) off[k] = static_cast<float>(options.explode * d[k] / len);
-        fm.offset = {off[0], off[1], off[2]};
-      }
+    if (out.sealed[i]) centroid(f, origin, out.volumes[i]);
+    const uint32_t p = out.parts[i];
+    const bool alone = first_of_part[p + 1] - first_of_part[p] == 1;
+    if (options.explode != 0 && !alone) {
+      const ExplodeDirection d = explode_direction(f);
+      const double scale = d.cut_area > 0                     ? 1 / d.cut_area
+                           : d.length() > 0 && !out.sealed[i] ? 1 / d.length()
+                                                              : 0;
+      float off[3];  // through a float array (GCC 12 SLP trap, STYLE.md)
+      for (int k = 0; k < 3; ++k)
+        off[k] = static_cast<float>(options.explode * diagonal * d.area[k] * scale);
+      fm.offset = {off[0], off[1], off[2]};
     }
   }
   out.ms.convert = ms_since(t0);

@@ -263,16 +263,70 @@ TEST(FractureCli, ExplodeMovesNodesNotVertices) {
   const auto a = read_fragments(dir / "a.glb"), b = read_fragments(dir / "b.glb");
   ASSERT_EQ(a.size(), 4u);
   ASSERT_EQ(b.size(), 4u);
+  // D x the diagonal along the mean direction away from the cuts (docs/fracture.md "Explode"):
+  // each quarter of the cube has two perpendicular flat cut faces of the same area, so it moves
+  // 0.5 x diagonal x sqrt(1/2), diagonally outward.
+  const double diagonal = std::sqrt(12.0);  // the cube is [-1, 1]^3
   for (size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(a[i].solid.positions, b[i].solid.positions);
     EXPECT_EQ(a[i].translation, (std::array<double, 3>{0, 0, 0}));
     const double len = std::hypot(b[i].translation[0], b[i].translation[1], b[i].translation[2]);
-    EXPECT_NEAR(len, 0.5, 1e-6);
+    EXPECT_NEAR(len, 0.5 * diagonal * std::sqrt(0.5), 0.01 * diagonal);
     // Away from the centre: the translation points the way the fragment lies.
     const Box3 box = bounds(b[i].solid);
     const Vec3d c = box.center();
     EXPECT_GT(c[0] * b[i].translation[0] + c[1] * b[i].translation[1] + c[2] * b[i].translation[2], 0);
   }
+}
+
+// An open mesh: refused with a hint to --surface; with it, cut into open pieces, with a warning,
+// and the JSON says which fragments are sealed. Duplicate triangles are repaired and reported.
+TEST(FractureCli, SurfaceModeCutsAnOpenMeshAndRepairsAreReported) {
+  TempDir dir;
+  Mesh open = generate::cube(4);
+  open.triangles.resize(open.triangles.size() - 6);  // two triangles of the top face missing
+  open.instances[0].triangle_count = static_cast<uint32_t>(open.triangles.size() / 3);
+  write_simple_obj(dir / "open.obj", open);
+  std::ofstream(dir / "plane.json")
+      << R"({"planes": [{"corners": [[-2,0.1,-2],[2,0.1,-2],[2,0.1,2],[-2,0.1,2]]}]})";
+  const std::string enc = (dir / "enc.obj").string(), glb = (dir / "f.glb").string();
+  CliRun r = meshbits({"encode-fracture", (dir / "open.obj").string(),
+                       (dir / "plane.json").string(), "-o", enc});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--surface"), std::string::npos) << r.err;
+  r = meshbits({"encode-fracture", (dir / "open.obj").string(), (dir / "plane.json").string(),
+                "-o", enc, "--surface"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_EQ(meshbits({"fracture", enc, "-o", glb}).code, 2);
+  r = meshbits({"fracture", enc, "-o", glb, "--surface", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("not closed solids and are cut as open surfaces"), std::string::npos)
+      << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["repair"]["surface_parts"], 1);
+  ASSERT_EQ(j["fragments"].size(), 2u);
+  for (const auto& f : j["fragments"]) {
+    EXPECT_EQ(f["sealed"], false);
+    EXPECT_EQ(f["interior_triangles"], 0);
+  }
+  expect_valid_gltf(glb);
+
+  // A closed cube with a duplicated triangle: repaired, reported, sealed.
+  Mesh dup = generate::cube(4);
+  dup.triangles.insert(dup.triangles.end(), dup.triangles.begin(), dup.triangles.begin() + 3);
+  dup.instances[0].triangle_count = static_cast<uint32_t>(dup.triangles.size() / 3);
+  write_simple_obj(dir / "dup.obj", dup);
+  r = meshbits({"encode-fracture", (dir / "dup.obj").string(), (dir / "plane.json").string(),
+                "-o", enc});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("repaired: 1 duplicate triangles removed"), std::string::npos) << r.err;
+  r = meshbits({"fracture", enc, "-o", glb, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json k = nlohmann::json::parse(r.out);
+  EXPECT_EQ(k["repair"]["duplicate_triangles"], 1);
+  ASSERT_EQ(k["fragments"].size(), 2u);
+  for (const auto& f : k["fragments"]) EXPECT_EQ(f["sealed"], true);
 }
 
 TEST(FractureCli, KeepsOtherRecordsAndInfoDescribesTheFractureRecord) {

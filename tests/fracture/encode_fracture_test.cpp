@@ -3,7 +3,9 @@
 // every error path with the step it reports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include "meshbits/fracture/boolean_cgal.hpp"
 #include "meshbits/fracture/encode_fracture.hpp"
 #include "testing/generate/lathe.hpp"
+#include "testing/simple_obj.hpp"
 
 namespace meshbits {
 namespace {
@@ -139,16 +142,130 @@ TEST(EncodeFracture, Decode_FragmentsAreClosedAndTheirVolumesSumToTheInput) {
   }
   EXPECT_LE(std::fabs(sum - v_in) / v_in, 1e-6) << sum << " vs " << v_in;
 
-  // Explode moves every fragment by that distance, nothing else.
+  // Explode moves every fragment by at most explode x the diagonal, nothing else; the middle
+  // piece (two cracks facing opposite ways) moves least.
   DecodeFractureOptions o;
   o.explode = 0.25;
   Result<DecodedFracture> x = decode_fracture(e.mesh.positions, e.mesh.triangles, engine(), o);
   ASSERT_TRUE(x.ok()) << message_of(x.error());
   ASSERT_EQ(x->fragments.size(), d->fragments.size());
+  const double diagonal = bounds(solid_from_mesh(e.mesh)).diagonal();
+  std::vector<double> moved;
   for (size_t i = 0; i < x->fragments.size(); ++i) {
     EXPECT_EQ(x->fragments[i].positions, d->fragments[i].positions);
     const auto& off = x->fragments[i].offset;
-    EXPECT_NEAR(std::hypot(off[0], off[1], off[2]), 0.25, 1e-6);
+    moved.push_back(std::hypot(off[0], off[1], off[2]));
+    EXPECT_LE(moved.back(), 0.25 * diagonal * (1 + 1e-6));
+  }
+  ASSERT_EQ(moved.size(), 3u);
+  size_t bottom = 0, top = 0;  // by centroid height
+  for (size_t i = 0; i < 3; ++i) {
+    if (bounds(solid_of(x->fragments[i])).center()[1] < bounds(solid_of(x->fragments[bottom])).center()[1]) bottom = i;
+    if (bounds(solid_of(x->fragments[i])).center()[1] > bounds(solid_of(x->fragments[top])).center()[1]) top = i;
+  }
+  const size_t middle = 3 - bottom - top;
+  EXPECT_LT(x->fragments[bottom].offset[1], 0);
+  EXPECT_GT(x->fragments[top].offset[1], 0);
+  EXPECT_LT(moved[middle], 0.5 * std::min(moved[bottom], moved[top]));
+}
+
+// Overlap volume of two boxes (0 when they are disjoint).
+double overlap_volume(const Box3& a, const Box3& b) {
+  double v = 1;
+  for (int k = 0; k < 3; ++k) v *= std::max(0.0, std::min(a.max[k], b.max[k]) - std::max(a.min[k], b.min[k]));
+  return v;
+}
+
+Box3 moved_box(const FragmentMesh& f, const std::array<double, 3>& offset) {
+  Box3 b = bounds(solid_of(f));
+  for (int k = 0; k < 3; ++k) b.min[k] += offset[k], b.max[k] += offset[k];
+  return b;
+}
+
+// Explode (DecodeFractureOptions::explode) on the vase and bulb examples: the boxes of
+// neighbouring fragments (those whose boxes overlap unexploded) overlap less, less than with the
+// rule it replaced (every piece the same distance from the mesh's centroid) on the vase, near zero
+// where the cracks are flat enough; neighbours move apart (their order is kept); fragments and names are
+// those of the unexploded decode.
+TEST(EncodeFracture, Explode_SeparatesNeighbouringFragmentsOfTheExamples) {
+  struct Case {
+    const char* recipe;
+    size_t fragments;
+    double explode;
+    double max_left;  // overlap after / before at most
+    bool beats_previous;  // less overlap than the previous rule at the same mean distance
+  };
+  // Measured (D = 0.25): vase 0.495 -> 0 (previous rule 0.213), bulb_2 0.180 -> 0 (0), bulb_4
+  // 0.809 -> 0 (0), bulb_8 1.18 -> 0.059 (0.028: its octant pieces move 0.58 D diagonally).
+  for (const Case& c : {Case{"vase_three_pieces", 3, 0.25, 1e-3, true},
+                        Case{"bulb_2_fragments", 2, 0.25, 1e-3, false},
+                        Case{"bulb_4_fragments", 4, 0.25, 1e-3, false},
+                        Case{"bulb_8_fragments", 8, 0.25, 0.1, false}}) {
+    SCOPED_TRACE(c.recipe);
+    const Recipe recipe = recipe_named(c.recipe);
+    Mesh mesh;
+    const std::string dir = std::string(MESHBITS_DATA_DIR) + "/recipes/";
+    auto file = read_recipe_json(dir + c.recipe + ".json");
+    ASSERT_TRUE(file.ok());
+    ASSERT_TRUE(testing::read_simple_obj(dir + file->mesh, mesh));
+    ASSERT_TRUE(encode_fracture(ref(mesh), recipe, engine()).ok());
+    Result<DecodedFracture> d = decode_fracture(mesh.positions, mesh.triangles, engine());
+    ASSERT_TRUE(d.ok()) << message_of(d.error());
+    ASSERT_EQ(d->fragments.size(), c.fragments);
+    DecodeFractureOptions o;
+    o.explode = c.explode;
+    Result<DecodedFracture> x = decode_fracture(mesh.positions, mesh.triangles, engine(), o);
+    ASSERT_TRUE(x.ok()) << message_of(x.error());
+    ASSERT_EQ(x->fragments.size(), c.fragments);
+    const SolidMesh solid = solid_from_mesh(mesh);
+    const Vec3d centre = bounds(solid).center();
+    const double diagonal = bounds(solid).diagonal();
+    std::vector<Box3> boxes;
+    std::vector<std::array<double, 3>> now, old;  // offsets: this rule, the previous one
+    double mean = 0;  // this rule's mean distance, which the previous rule gets too
+    for (size_t i = 0; i < c.fragments; ++i) {
+      EXPECT_EQ(x->fragments[i].name, d->fragments[i].name);
+      EXPECT_EQ(x->fragments[i].positions, d->fragments[i].positions);
+      EXPECT_EQ(x->fragments[i].triangles, d->fragments[i].triangles);
+      boxes.push_back(bounds(solid_of(d->fragments[i])));
+      const auto& f = x->fragments[i].offset;
+      now.push_back({f[0], f[1], f[2]});
+      const double len = std::hypot(f[0], f[1], f[2]);
+      EXPECT_LE(len, c.explode * diagonal * (1 + 1e-6));
+      mean += len / static_cast<double>(c.fragments);
+    }
+    for (size_t i = 0; i < c.fragments; ++i) {  // the previous rule: `mean` from the centre
+      const Vec3d ci = boxes[i].center();
+      const double len = std::hypot(ci[0] - centre[0], ci[1] - centre[1], ci[2] - centre[2]);
+      const double s = mean / len;
+      old.push_back({s * (ci[0] - centre[0]), s * (ci[1] - centre[1]), s * (ci[2] - centre[2])});
+    }
+    double before = 0, after = 0, previous_rule = 0;
+    size_t neighbours = 0;
+    for (size_t i = 0; i < c.fragments; ++i)
+      for (size_t j = i + 1; j < c.fragments; ++j) {
+        const double v = overlap_volume(boxes[i], boxes[j]);
+        if (v == 0) continue;
+        ++neighbours;
+        before += v;
+        after += overlap_volume(moved_box(d->fragments[i], now[i]), moved_box(d->fragments[j], now[j]));
+        previous_rule +=
+            overlap_volume(moved_box(d->fragments[i], old[i]), moved_box(d->fragments[j], old[j]));
+        // Apart: the offsets' difference points from i's box centre to j's.
+        const Vec3d ci = boxes[i].center(), cj = boxes[j].center();
+        double along = 0;
+        for (int k = 0; k < 3; ++k) along += (now[j][k] - now[i][k]) * (cj[k] - ci[k]);
+        EXPECT_GT(along, 0) << i << "-" << j;
+      }
+    EXPECT_GE(neighbours, c.fragments - 1);
+    EXPECT_LT(after, before);
+    EXPECT_LE(after, c.max_left * before) << after << " of " << before;
+    if (c.beats_previous) {
+      EXPECT_LT(after, previous_rule);
+    }
+    std::printf("%s: neighbour box overlap %.4g -> %.4g (previous rule, same mean distance %.4g: "
+                "%.4g)\n",
+                c.recipe, before, after, mean / diagonal, previous_rule);
   }
 }
 

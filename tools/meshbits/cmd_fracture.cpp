@@ -1,5 +1,6 @@
-// meshbits encode-fracture FILE RECIPE.json -o OUT [--report] [--json] [--name NAME]
+// meshbits encode-fracture FILE RECIPE.json -o OUT [--report] [--json] [--name NAME] [--surface]
 // meshbits fracture FILE -o FRAGMENTS.glb [--explode D] [--name NAME] [--json] [--threads N]
+//                   [--surface]
 //
 // encode-fracture stores a recipe as a fracture record in the mesh's bits; fracture decodes it and
 // rebuilds the sealed fragments (docs/cli-fracture.md, docs/fracture.md "End to end"). Both are
@@ -52,12 +53,62 @@ int fail_mesh(const std::string& path, const MeshFile& file, const Error& e) {
   return fail(path, e, "fracture rebuilds sealed fragments, so the mesh must be a closed solid");
 }
 
+// What prepare_mesh() repaired, one line ("" when nothing), e.g. "removed 2 duplicate triangles;
+// 3 parts (3 solids)".
+std::string repair_summary(const MeshRepairReport& r) {
+  std::string s;
+  auto item = [&s](size_t n, const char* what) {
+    if (n == 0) return;
+    if (!s.empty()) s += ", ";
+    s += std::to_string(n);
+    s += " ";
+    s += what;
+  };
+  item(r.duplicate_triangles, "duplicate triangles removed");
+  item(r.degenerate_triangles, "repeated-vertex triangles removed");
+  item(r.flipped_triangles, "triangles flipped (consistent orientation, closed parts outward)");
+  if (r.parts > 1 || r.surface_parts != 0) {
+    if (!s.empty()) s += "; ";
+    s += std::to_string(r.parts);
+    s += " parts (";
+    s += std::to_string(r.solid_parts);
+    s += " solid, ";
+    s += std::to_string(r.surface_parts);
+    s += " surface), each cut on its own";
+  }
+  return s;
+}
+
+nlohmann::json repair_json(const MeshRepairReport& r) {
+  nlohmann::json j = {{"duplicate_triangles", r.duplicate_triangles},
+                      {"degenerate_triangles", r.degenerate_triangles},
+                      {"flipped_triangles", r.flipped_triangles},
+                      {"parts", r.parts},
+                      {"solid_parts", r.solid_parts},
+                      {"surface_parts", r.surface_parts}};
+  if (!r.surface_reason.empty()) j["surface_reason"] = r.surface_reason;
+  return j;
+}
+
+// The repair line and the surface-mode warning on stderr (unless quiet).
+void print_repair(const std::string& path, const MeshRepairReport& r, bool quiet) {
+  if (quiet) return;
+  std::ostringstream o;
+  if (const std::string s = repair_summary(r); !s.empty())
+    o << "meshbits: " << path << ": repaired: " << s << "\n";
+  if (r.surface_parts != 0)
+    o << "meshbits: warning: " << path << ": " << r.surface_parts << " of " << r.parts
+      << " parts are not closed solids and are cut as open surfaces, without caps ("
+      << r.surface_reason << ")\n";
+  std::cerr << o.str();
+}
+
 // ---------------------------------------------------------------------------------------------
 // encode-fracture
 
 struct EncodeArgs {
   std::string input, recipe, output, name = "fracture";
-  bool report = false, json = false, overwrite = false, quiet = false;
+  bool report = false, json = false, overwrite = false, quiet = false, surface = false;
 };
 
 // The message for a failed encode_fracture(): the file at fault and what to do.
@@ -100,6 +151,7 @@ int run_encode(const EncodeArgs& a) {
 
   EncodeFractureOptions options;
   options.name = a.name;
+  options.surface = a.surface;
   FractureFailure failure;
   Result<EncodeFractureReport> rep =
       encode_fracture(file->ref(), *recipe, cgal_boolean_engine(), options, &failure);
@@ -127,7 +179,8 @@ int run_encode(const EncodeArgs& a) {
                         {"max_displacement", w.bound.axis},
                         {"measured_displacement", w.measured_displacement},
                         {"cutter_triangles", rep->cutter_triangles},
-                        {"cutters_ms", rep->cutters_ms}};
+                        {"cutters_ms", rep->cutters_ms},
+                        {"repair", repair_json(rep->repair)}};
     j["elements"] = nlohmann::json::array();
     for (const BitReportEntry& e : bits.entries) {
       nlohmann::json x = {{"element", e.element}, {"bits", e.bits}, {"paper_bits", e.paper_bits}};
@@ -137,6 +190,7 @@ int run_encode(const EncodeArgs& a) {
     std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return kExitOk;
   }
+  print_repair(a.input, rep->repair, a.quiet);
   if (a.quiet) return kExitOk;
   std::ostringstream o;
   o << "encoded fracture record '" << a.name << "' (" << describe_recipe(stored) << "; "
@@ -169,7 +223,7 @@ struct FractureArgs {
   std::string input, output, name;
   double explode = 0;
   uint32_t threads = 0;
-  bool json = false, quiet = false, overwrite = false;
+  bool json = false, quiet = false, overwrite = false, surface = false;
 };
 
 // `message` ends in "(records: ...)": the hint goes inside those parentheses.
@@ -214,8 +268,8 @@ int fracture_error(const FractureArgs& a, const MeshFile& file, const Error& e,
 }
 
 int run_fracture(const FractureArgs& a) {
-  if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1e30)
-    return usage_error("--explode must be a finite distance of at most 1e30 mesh units");
+  if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1000)
+    return usage_error("--explode must be a finite factor of the mesh's diagonal, at most 1000");
   {
     std::string ext = std::filesystem::path(a.output).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -235,6 +289,7 @@ int run_fracture(const FractureArgs& a) {
   options.name = a.name;
   options.fracture.threads = a.threads;
   options.explode = a.explode;
+  options.surface = a.surface;
   FractureFailure failure;
   Result<DecodedFracture> d = decode_fracture(file->positions(), file->mesh().triangles,
                                               cgal_boolean_engine(), options, &failure);
@@ -266,6 +321,7 @@ int run_fracture(const FractureArgs& a) {
                         {"volume_relative_error", rel},
                         {"threads", a.threads},
                         {"explode", a.explode},
+                        {"repair", repair_json(d->repair)},
                         {"time_ms",
                          {{"load", load_ms},
                           {"decode", d->ms.decode},
@@ -283,10 +339,13 @@ int run_fracture(const FractureArgs& a) {
                                 {"triangles", out[i].triangles.size() / 3},
                                 {"interior_triangles", interior},
                                 {"vertices", out[i].positions.size() / 3},
-                                {"offset", out[i].offset}});
+                                {"offset", out[i].offset},
+                                {"part", d->parts[i]},
+                                {"sealed", d->sealed[i] != 0}});
     }
     std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }
+  print_repair(a.input, d->repair, a.quiet);
   if (!a.quiet) {
     std::ostringstream o;
     o << "meshbits: " << a.input << ": fracture record '" << escape_name(d->record) << "' ("
@@ -299,9 +358,13 @@ int run_fracture(const FractureArgs& a) {
     o << "  volume " << std::setprecision(9) << d->input_volume << ", fragments sum to "
       << volume_sum << " (relative difference " << format_number(rel) << ")\n";
     for (size_t i = 0; i < out.size(); ++i)
-      o << "  " << out[i].name << ": volume " << std::setprecision(6) << d->volumes[i] << " ("
-        << std::setprecision(3) << 100 * d->volumes[i] / d->input_volume << "%), "
-        << out[i].triangles.size() / 3 << " triangles\n";
+      if (d->sealed[i])
+        o << "  " << out[i].name << ": volume " << std::setprecision(6) << d->volumes[i] << " ("
+          << std::setprecision(3) << 100 * d->volumes[i] / d->input_volume << "%), "
+          << out[i].triangles.size() / 3 << " triangles\n";
+      else
+        o << "  " << out[i].name << ": open surface piece, " << out[i].triangles.size() / 3
+          << " triangles\n";
     std::cerr << o.str();
   }
   return kExitOk;
@@ -333,6 +396,9 @@ void add_encode_fracture(CLI::App& app, Commands& out) {
       ->required();
   cmd->add_option("--name", a->name,
                   "Record name (default: fracture; a record of that name is replaced)");
+  cmd->add_flag("--surface", a->surface,
+                "Accept parts that are not closed solids (open, self-intersecting): 'fracture "
+                "--surface' cuts them as open surfaces");
   cmd->add_flag("--report", a->report,
                 "Print the bits per element and what the paper's format would need");
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
@@ -360,7 +426,11 @@ void add_fracture(CLI::App& app, Commands& out) {
   cmd->add_option("-o,--output", a->output, "Fragments (.glb): one node per fragment")->required();
   cmd->add_option(
       "--explode", a->explode,
-      "Move each fragment D mesh units away from the mesh's centroid (for viewing; default 0)");
+      "Move each fragment away from the cuts that made it, by up to D x the mesh's diagonal "
+      "(for viewing; default 0; docs/fracture.md 'Explode')");
+  cmd->add_flag("--surface", a->surface,
+                "Cut parts that are not closed solids (open meshes, self-intersecting shells) as "
+                "open surfaces, without caps (closed parts are still sealed)");
   cmd->add_option("--name", a->name,
                   "Fracture record to use (default: 'fracture', or the only fracture record)");
   cmd->add_option("--threads", a->threads,
@@ -374,7 +444,9 @@ void add_fracture(CLI::App& app, Commands& out) {
       "Fragments are in the mesh's own coordinates (node transforms of the input are not "
       "applied).\n"
       "Cut faces are a separate primitive with material 'interior'. The GLB is byte-identical on "
-      "every run.");
+      "every run.\n"
+      "Duplicate triangles and inconsistent orientation are repaired exactly (reported); separate "
+      "closed parts are cut one by one.");
   out.push_back({cmd, [a] { return run_fracture(*a); }});
 }
 

@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -48,6 +49,21 @@ class BooleanEngine {
   // an output would be non-manifold (e.g. cutter and mesh touching along an edge), when the
   // engine cannot handle the configuration or fails.
   virtual Result<SplitResult> split(const SolidMesh& mesh, const SolidMesh& cutter) const = 0;
+
+  // Surface mode (fracture_surface() in fragments.hpp): cuts the surface `surface` (a manifold,
+  // consistently oriented triangle mesh, open or closed, no zero-area triangle; it may intersect
+  // itself away from the cutter) along the surface of the closed `cutter`, WITHOUT caps: `inside`
+  // holds the faces (subdivided along the cut) inside the cutter, `outside` the others; both are
+  // open surfaces with the input's orientation, interior flags 0 (no face is created), vertices of `surface` exact, new vertices rounded to double, canonicalize() order,
+  // deterministic. Errors: kInvalidMesh for a non-manifold surface; kUnsupported when the engine
+  // fails or cannot cut open surfaces (the default: engines written before surface mode).
+  virtual Result<SplitResult> split_surface(const SolidMesh& surface, const SolidMesh& cutter) const {
+    (void)surface;
+    (void)cutter;
+    return Error{Status::kUnsupported, std::string("the boolean engine '")
+                                           .append(name())
+                                           .append("' cannot cut open surfaces (surface mode)")};
+  }
 
   // Pairs of triangles (indices, first < second, sorted, no duplicates) that intersect other than
   // in a shared vertex or a shared edge (exact test). With `fixed`, an engine may test only the

@@ -29,6 +29,7 @@
 #include "meshbits/fracture/fracture_recipe.hpp"
 #include "meshbits/fracture/fracture_record.hpp"
 #include "meshbits/fracture/fragments.hpp"
+#include "meshbits/fracture/prepare_mesh.hpp"
 #include "meshbits/fracture/recipe.hpp"
 
 namespace meshbits {
@@ -39,7 +40,8 @@ namespace meshbits {
 enum class FractureStep : uint8_t {
   kNone,
   kOptions,   // an option out of its documented range (decode: explode)
-  kMesh,      // positions or indices unusable, no triangles, not a closed solid (check_solid)
+  kMesh,      // positions or indices unusable, no triangles, a part not a closed solid
+              // (prepare_mesh(); allowed with the surface option)
   kPayload,   // encode: the mesh carries a damaged payload; decode: no payload or a damaged one
   kRecord,    // decode: no fracture record by that name (find_record)
   kRecipe,    // encode: the recipe fails validate_recipe() against the mesh's bounding box
@@ -64,6 +66,9 @@ struct EncodeFractureOptions {
   RecipeCutterOptions cutters;    // how the read-back check builds the cutters (as the decoder
                                   // will); engine nullptr: the `engine` argument
   bool discard_damaged = false;   // overwrite a damaged payload instead of failing (kPayload)
+  // Surface mode: accept parts that are not closed solids (prepare_mesh(), PrepareMeshOptions::
+  // surface); decode such a mesh with DecodeFractureOptions::surface.
+  bool surface = false;
 };
 
 struct EncodeFractureReport {
@@ -76,13 +81,15 @@ struct EncodeFractureReport {
   size_t record_bytes = 0;     // the fracture record's body
   size_t cutter_triangles = 0;  // of the cutters built on the encoded mesh
   double cutters_ms = 0;        // time to build them
+  MeshRepairReport repair;      // what prepare_mesh() repaired (the mesh is not changed)
 };
 
 // Stores `recipe` as the fracture record options.name in `mesh.positions`, keeping the other
 // records and the container's settings (a new container: the default tolerance).
 // Steps, each a FractureStep on failure: the mesh must have finite positions, triangles with
-// indices in range and be a closed, oriented, self-intersection-free solid (check_solid() with
-// `engine`; kMesh); the recipe must pass validate_recipe() with the bounding box of the mesh's
+// indices in range, and pass prepare_mesh() with `engine` (exact repairs of duplicate triangles and
+// orientation, which the decoder repeats; every part a closed self-intersection-free solid unless
+// options.surface; kMesh; the file keeps its triangles as they are); the recipe must pass validate_recipe() with the bounding box of the mesh's
 // triangles (kRecipe) and fit the record's range in the frame (quantize(); kQuantize); an existing
 // payload must be readable (kPayload, unless options.discard_damaged); the container must fit
 // (kDoesNotFit) and the name be valid (kInvalidArgument) (kEmbed). Then it reads the container
@@ -91,7 +98,7 @@ struct EncodeFractureReport {
 // Guarantees: only slot bits of positions change (displacement <= report.write.bound per axis);
 // on any error `mesh.positions` is unchanged, bit for bit. `mesh.instances` is not used (the
 // solid is the mesh in its own coordinates).
-// Cost: check_solid() (O(n log n), the self-intersection test dominates) + embed (O(n log n)) +
+// Cost: prepare_mesh() (O(n log n), the self-intersection test dominates) + embed (O(n log n)) +
 // read back + the cutters (make_recipe_cutters()); O(n) extra memory.
 Result<EncodeFractureReport> encode_fracture(MeshRef mesh, const Recipe& recipe,
                                              const BooleanEngine& engine,
@@ -133,15 +140,28 @@ struct DecodeFractureOptions {
   std::string name;          // fracture record (empty: 'fracture', else the only fracture record)
   FractureOptions fracture;  // threads etc.; check_input is ignored (the mesh is checked anyway)
   RecipeCutterOptions cutters;  // engine nullptr: the `engine` argument
-  // Each fragment's offset moves it this far (mesh units) from the mesh's volume centroid along
-  // the direction to the fragment's centroid (for viewing; 0: no offset). Finite, |explode| <=
-  // 1e30 (else kInvalidArgument, kOptions).
+  // Explode factor (for viewing; 0: no offset): each fragment's offset is
+  //   explode x (the mesh's bounding-box diagonal) x s,   s = A / c,
+  // where A is the vector area (sum of area x outward unit normal) of the fragment's faces that
+  // came from the input's surface, and c the area of its cut faces. For a sealed fragment A is
+  // minus the vector area of its cut faces, so s is the mean direction pointing away from the cut
+  // surfaces that created it, of length <= 1: 1 for a piece cut off by one flat cut, shorter where
+  // its cuts face opposite ways (the middle piece between two parallel cracks stays, its two
+  // neighbours move apart from it), 0 for a piece wholly inside a volume cutter. Neighbours across
+  // a cut move away from each other, so their boxes separate and their order along any stack is
+  // kept. Surface-mode pieces have no cut faces: s = A / |A| (a unit vector, the direction a cap
+  // over the piece's open rim would face away from). A part that stays in one piece does not move.
+  // Finite, |explode| <= 1000 (else kInvalidArgument, kOptions).
   double explode = 0;
+  // Surface mode (prepare_mesh(), PrepareMeshOptions::surface): parts that are not closed solids
+  // (open meshes, self-intersecting shells) are cut along the cutters as open surfaces, without
+  // caps; closed parts are still sealed. false: such a part is an error (kMesh).
+  bool surface = false;
 };
 
 struct FractureTimings {  // wall-clock milliseconds of decode_fracture()'s steps
   double decode = 0;      // locate the payload, find and decode the record
-  double check_mesh = 0;  // check_solid() of the mesh
+  double check_mesh = 0;  // prepare_mesh(): repairs and check_solid() of every part
   double cutters = 0;     // make_recipe_cutters()
   double fracture = 0;    // the booleans (fracture())
   double convert = 0;     // SolidMesh -> FragmentMesh, volumes, centroids
@@ -151,25 +171,33 @@ struct DecodedFracture {
   std::string record;                   // the record used (raw name: escape_name() it to print)
   Recipe recipe;                        // as decoded (quantized)
   std::vector<FragmentMesh> fragments;  // "fragment_000", ... in fracture() order (see below)
-  std::vector<double> volumes;          // one per fragment, signed, same origin as input_volume
-  double input_volume = 0;              // of the mesh's solid
-  size_t mesh_triangles = 0;            // of the solid (welded, referenced triangles)
+  std::vector<double> volumes;  // one per fragment, signed, same origin as input_volume; 0 for a
+                                // surface piece
+  std::vector<uint32_t> parts;  // per fragment: the prepare_mesh() part it comes from
+  std::vector<uint8_t> sealed;  // per fragment: 1 closed solid (cut faces capped), 0 open surface
+  double input_volume = 0;      // of the solid parts (overlaps between parts count twice)
+  size_t mesh_triangles = 0;    // of the solid (welded, referenced triangles)
+  MeshRepairReport repair;      // prepare_mesh()'s report
   size_t cutter_triangles = 0;
   FractureTimings ms;
 };
 
 // The fragments of the mesh (positions + triangles, welded by position; the mesh's own
 // coordinates: instances are not applied) cut by its fracture record, for a game to use
-// directly: decode_fracture_recipe(positions, options.name), check_solid() of the mesh with
-// `engine`, make_recipe_cutters(), fracture() with `engine` (options.fracture; the input check is
-// the one above), then each fragment as a FragmentMesh: float32 positions (fracture() rounds
+// directly: decode_fracture_recipe(positions, options.name), prepare_mesh() of the mesh with
+// `engine` (exact repairs, parts), make_recipe_cutters() on the welded mesh, then per part in
+// order the cutters whose box touches the part's: fracture() for a solid part (options.fracture;
+// the input check is the one above), fracture_surface() for a surface part (options.surface),
+// each part's fragments in order, then each fragment as a FragmentMesh: float32 positions (fracture() rounds
 // them), interior flags (1 = cut face), name "fragment_" + index zero-padded to at least 3
 // digits, offset by options.explode. Volumes are computed from the same origin (the mesh's box
 // centre), so they add up to input_volume up to double rounding (relative ~1e-9).
-// Guarantees are fracture()'s: every fragment closed, outward-oriented and self-intersection
-// free; same bytes for any thread count. Errors, each with its FractureStep:
+// Guarantees are fracture()'s for every fragment of a solid part: closed, outward-oriented and
+// self-intersection free (fragments of different parts may intersect each other, as the parts
+// did); surface pieces are fracture_surface()'s; same bytes for any thread count. A mesh that is
+// one solid needing no repair gives exactly the fragments of fracture() on it. Errors, each with its FractureStep:
 // decode_fracture_recipe()'s (kPayload, kRecord, kDecode), kMesh (indices out of range, no
-// triangles, not a closed solid), kCutters, kFracture (kUnsupported when a cut would leave a
+// triangles, prepare_mesh()'s: a part not a closed solid without options.surface), kCutters, kFracture (kUnsupported when a cut would leave a
 // non-manifold piece). Cost: check_solid() + cutters + one split per (fragment, touching cutter)
 // pair; parallel (options.fracture.threads).
 Result<DecodedFracture> decode_fracture(std::span<const float> positions,

@@ -86,6 +86,24 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
                                         const BooleanEngine& engine,
                                         const FractureOptions& options = {});
 
+// Surface mode: cuts `surface` (a part that is not a closed solid: open, or intersecting itself;
+// manifold and consistently oriented, e.g. a surface part of prepare_mesh()) along the cutters,
+// without caps, and returns the pieces: each an open shell made of the input's faces subdivided
+// along the cuts (interior flags 0). Cutters apply in order to every piece whose box touches
+// theirs (and one of their triangles'), through engine.split_surface(); each connected component
+// of the part inside, then of the part outside, replaces the piece in place (fracture()'s order).
+// Before cutting, zero-area triangles (exact test) are dropped; after, every coordinate is
+// rounded to float32 and triangles the rounding makes zero-area are dropped (with
+// options.round_to_float). No closedness, volume or self-intersection guarantee (the input has
+// none); input vertices are kept bit-exact; same bytes on every run. A cutter whose box misses
+// the surface's is skipped. Errors: the engine's (kUnsupported from an engine without surface
+// mode, kInvalidMesh for a non-manifold surface), prefixed with the cutter. Sequential. Cost: one
+// split_surface() per (piece, touching cutter) pair.
+Result<std::vector<SolidMesh>> fracture_surface(const SolidMesh& surface,
+                                                std::span<const SolidMesh> cutters,
+                                                const BooleanEngine& engine,
+                                                const FractureOptions& options = {});
+
 // Connected components of a solid (faces joined by shared edges), ordered by their first face;
 // each keeps its faces in input order and numbers its vertices by first use. O(n) for bounded vertex degree.
 std::vector<SolidMesh> connected_components(const SolidMesh& solid);

@@ -11,8 +11,11 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
+#include <CGAL/Polygon_mesh_processing/clip.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/Surface_mesh.h>
 
 #include "meshbits/fracture/boolean_cgal.hpp"
@@ -122,6 +125,61 @@ Result<SplitResult> cgal_split(const SolidMesh& mesh, const SolidMesh& cutter) {
     return r;
   } catch (const std::exception& e) {
     return Error{Status::kUnsupported, std::string("split: the boolean engine failed: ") + e.what()};
+  }
+}
+
+// Surface mode: PMP::split() cuts the surface along the cutter and separates it there (the
+// cutter is not modified, so the surface may intersect itself elsewhere); each connected
+// component then lies on one side of the cutter, found with the centroid of one of its faces that
+// is not on the cutter's surface (Side_of_triangle_mesh, exact predicates).
+Result<SplitResult> cgal_split_surface(const SolidMesh& surface, const SolidMesh& cutter) {
+  try {
+    SurfaceMesh tm, tc;
+    if (!to_surface_mesh(surface, tm))
+      return invalid("surface", "has a non-manifold edge or vertex", "repair the mesh");
+    if (!to_surface_mesh(cutter, tc))
+      return invalid("cutter", "has a non-manifold edge", "run check_closed() first");
+    PMP::split(tm, tc, PMP::parameters::default_values(), PMP::parameters::do_not_modify(true));
+    if (tm.has_garbage()) tm.collect_garbage();
+    auto component = tm.add_property_map<FaceIndex, std::size_t>("f:component", 0).first;
+    const std::size_t count = PMP::connected_components(tm, component);
+    std::vector<int8_t> side(count, 0);  // 1 inside, -1 outside, 0 not yet known
+    const CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel> where(tc);
+    for (FaceIndex f : tm.faces()) {
+      int8_t& s = side[component[f]];
+      if (s != 0) continue;
+      double c[3] = {0, 0, 0};
+      for (VertexIndex v : tm.vertices_around_face(tm.halfedge(f))) {
+        const Point& p = tm.point(v);
+        c[0] += p.x() / 3, c[1] += p.y() / 3, c[2] += p.z() / 3;
+      }
+      const CGAL::Bounded_side b = where(Point(c[0], c[1], c[2]));
+      if (b != CGAL::ON_BOUNDARY) s = b == CGAL::ON_BOUNDED_SIDE ? 1 : -1;
+    }
+    SplitResult r;
+    for (int pass = 0; pass < 2; ++pass) {
+      SolidMesh& out = pass == 0 ? r.inside : r.outside;
+      const int8_t want = pass == 0 ? 1 : -1;
+      std::vector<uint32_t> remap(tm.number_of_vertices(), UINT32_MAX);
+      for (FaceIndex f : tm.faces()) {
+        const int8_t s = side[component[f]] == 0 ? int8_t{1} : side[component[f]];  // on: inside
+        if (s != want) continue;
+        for (VertexIndex v : tm.vertices_around_face(tm.halfedge(f))) {
+          if (remap[v.idx()] == UINT32_MAX) {
+            remap[v.idx()] = static_cast<uint32_t>(out.vertex_count());
+            const Point& p = tm.point(v);
+            out.positions.insert(out.positions.end(), {p.x(), p.y(), p.z()});
+          }
+          out.triangles.push_back(remap[v.idx()]);
+        }
+        out.interior.push_back(0);
+      }
+      canonicalize(out);
+    }
+    return r;
+  } catch (const std::exception& e) {
+    return Error{Status::kUnsupported,
+                 std::string("split_surface: the boolean engine failed: ") + e.what()};
   }
 }
 
@@ -250,6 +308,10 @@ class CgalBooleanEngine final : public BooleanEngine {
   const char* name() const noexcept override { return "cgal"; }
   Result<SplitResult> split(const SolidMesh& mesh, const SolidMesh& cutter) const override {
     return cgal_split(mesh, cutter);
+  }
+  Result<SplitResult> split_surface(const SolidMesh& surface,
+                                    const SolidMesh& cutter) const override {
+    return cgal_split_surface(surface, cutter);
   }
   Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(
       const SolidMesh& solid, const PositionSet* fixed = nullptr) const override {

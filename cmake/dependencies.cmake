@@ -16,6 +16,16 @@ macro(meshbits_find module_var package)
   endif()
 endmacro()
 
+# meshbits_find_optional(<package> <what it adds> [find_package arguments...])
+# A dependency that adds a feature to a module that works without it (the files that need it are
+# refused with a message saying so): looked for quietly, reported when missing.
+macro(meshbits_find_optional package what)
+  find_package(${package} ${ARGN} QUIET)
+  if(NOT ${package}_FOUND)
+    message(STATUS "meshbits: ${package} not found: no ${what}")
+  endif()
+endmacro()
+
 # Adds a library target `meshbits_<name>` with alias `meshbits::<name>` and export name <name>.
 function(meshbits_add_library name)
   add_library(meshbits_${name} ${ARGN})

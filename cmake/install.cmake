@@ -23,6 +23,8 @@ mark_as_advanced(MESHBITS_INSTALL_CMAKEDIR)
 
 # Link item (a target name, before "::" if namespaced) -> find_package arguments in the config.
 set(_meshbits_dep_TinyGLTF "TinyGLTF")
+set(_meshbits_dep_meshoptimizer "meshoptimizer")
+set(_meshbits_dep_draco "draco")
 set(_meshbits_dep_embree "embree 3")
 set(_meshbits_dep_TBB "TBB")
 set(_meshbits_dep_CGAL "CGAL 5.5")

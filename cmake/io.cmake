@@ -2,6 +2,8 @@
 # tinygltf and nlohmann-json stay private (build-time only): the public headers are std-only.
 meshbits_find(MESHBITS_WITH_IO TinyGLTF)
 meshbits_find(MESHBITS_WITH_IO nlohmann_json 3)
+meshbits_find_optional(meshoptimizer "EXT_meshopt_compression inputs")
+meshbits_find_optional(draco "KHR_draco_mesh_compression inputs")
 if(NOT MESHBITS_WITH_IO)
   return()
 endif()
@@ -9,6 +11,7 @@ endif()
 meshbits_add_library(io
   src/io/file.cpp
   src/io/gltf_accessors.cpp
+  src/io/gltf_compressed.cpp
   src/io/gltf_derived.cpp
   src/io/gltf_glb.cpp
   src/io/gltf_load.cpp
@@ -20,6 +23,17 @@ meshbits_add_library(io
 target_link_libraries(meshbits_io
   PUBLIC meshbits_core
   PRIVATE TinyGLTF::TinyGLTF $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> meshbits_warnings)
+# Lossless compressed inputs (src/io/gltf_compressed.cpp): EXT/KHR_meshopt_compression with
+# meshoptimizer, KHR_draco_mesh_compression with Draco (cmake/dependencies.cmake finds them); both
+# private. Without one, files that need it are refused with a message saying so.
+if(TARGET meshoptimizer::meshoptimizer)
+  target_link_libraries(meshbits_io PRIVATE meshoptimizer::meshoptimizer)
+  target_compile_definitions(meshbits_io PRIVATE MESHBITS_HAVE_MESHOPT=1)
+endif()
+if(TARGET draco::draco)
+  target_link_libraries(meshbits_io PRIVATE draco::draco)
+  target_compile_definitions(meshbits_io PRIVATE MESHBITS_HAVE_DRACO=1)
+endif()
 # tinygltf's header pulls in stb and nlohmann: third-party headers come in as SYSTEM (no warnings).
 target_include_directories(meshbits_io SYSTEM PRIVATE /usr/include/stb)
 
@@ -30,6 +44,10 @@ if(MESHBITS_BUILD_TESTS)
     LIBS meshbits_io nlohmann_json::nlohmann_json)
   target_include_directories(io_test PRIVATE ${PROJECT_SOURCE_DIR}/src)  # io/json_text.hpp (unit-tested)
   target_compile_definitions(io_test PRIVATE
+    MESHBITS_GLTF_VALIDATOR="${PROJECT_SOURCE_DIR}/tests/validator/validate.mjs")
+  # Lossless compressed inputs and axis-relabelled files (gltf-transform from tests/validator).
+  meshbits_add_test(io_compressed_test SOURCES tests/io/io_compressed_test.cpp LIBS meshbits_io)
+  target_compile_definitions(io_compressed_test PRIVATE
     MESHBITS_GLTF_VALIDATOR="${PROJECT_SOURCE_DIR}/tests/validator/validate.mjs")
 endif()
 

@@ -169,6 +169,18 @@ Result<PrimitiveTriangles> load_triangles(const GltfLoad& load,
 Result<void> load_instances(const GltfLoad& load, const PrimitiveTriangles& prim_tris, bool build,
                             Mesh& mesh);
 
+// ---- gltf_compressed.cpp ---------------------------------------------------------------------
+
+// Decodes the meshopt-compressed buffer views (into their fallback buffers) and the Draco
+// primitives (into a new kDecoded buffer appended to model.buffers and load.g.buffers, the
+// POSITION and indices accessors pointed at it) of a parsed model. Returns the reason a save is
+// refused (empty when nothing was compressed). Errors: kParseError (a stream that does not
+// decode, fields out of range), kUnsupported (Draco-quantized positions; a library meshbits was
+// built without).
+Result<std::string> decode_compressed(const GltfLoad& load, tinygltf::Model& model);
+// True when the JSON buffer object `buffer` is a meshopt fallback buffer (no bytes in the file).
+bool is_meshopt_fallback(std::string_view text, json_text::Span buffer);
+
 // ---- gltf_save.cpp ---------------------------------------------------------------------------
 
 struct BuiltGltf {

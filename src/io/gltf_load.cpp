@@ -38,15 +38,25 @@ bool noop_image_loader(tinygltf::Image*, const int, std::string*, std::string*, 
 struct FsContext {
   std::map<std::string, fs::path> files;  // tinygltf's name -> our resolved path
   std::string read_error;
+  // meshopt fallback buffers (no uri, no bytes in the file): tinygltf is given a uri for each
+  // (inserted at `at` in the JSON text it parses) and reads byteLength zero bytes, which the
+  // decoder then overwrites (gltf_compressed.cpp).
+  std::map<std::string, size_t> zero_files;             // name -> byteLength
+  std::vector<std::pair<size_t, std::string>> inserts;  // (offset after '{', text)
 };
 
 bool fs_exists(const std::string& name, void* user) {
-  return static_cast<FsContext*>(user)->files.count(name) != 0;
+  const auto* ctx = static_cast<FsContext*>(user);
+  return ctx->files.count(name) != 0 || ctx->zero_files.count(name) != 0;
 }
 std::string fs_expand(const std::string& name, void*) { return name; }
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& name,
              void* user) {
   auto* ctx = static_cast<FsContext*>(user);
+  if (auto z = ctx->zero_files.find(name); z != ctx->zero_files.end()) {
+    out->assign(z->second, 0);
+    return true;
+  }
   auto it = ctx->files.find(name);
   if (it == ctx->files.end()) return false;
   auto bytes = read_file(it->second);
@@ -162,6 +172,21 @@ Result<void> read_buffer_uris(const GltfLoad& load, std::string_view text, jt::S
       return load.parse_error("buffer " + std::to_string(i) + " is not an object");
     auto uri = jt::member(text, b, "uri");
     if (!uri && uri.status() != Status::kNotFound) return load.parse_error(uri.error().message);
+    if (!uri && is_meshopt_fallback(text, b)) {
+      // Its bytes are the decoded meshopt views (gltf_compressed.cpp).
+      auto len = jt::member(text, b, "byteLength");
+      const std::string token = len ? std::string(text.substr(len->begin, len->size())) : "";
+      if (token.empty() || token.size() > 12 ||
+          token.find_first_not_of("0123456789") != std::string::npos)
+        return load.parse_error("meshopt fallback buffer " + std::to_string(i) +
+                                " has no valid byteLength");
+      const std::string name = "meshbits-meshopt-fallback-" + std::to_string(i) + ".bin";
+      fs_ctx.zero_files[name] = static_cast<size_t>(std::stoull(token));
+      fs_ctx.inserts.push_back({b.begin + 1, "\"uri\":\"" + name + "\","});
+      buf.kind = GltfBuffer::Kind::kDecoded;
+      g.buffers.push_back(std::move(buf));
+      continue;
+    }
     if (!uri) {
       if (format != FileFormat::kGlb || i != 0)
         return load.parse_error(
@@ -206,44 +231,48 @@ Result<void> read_buffer_uris(const GltfLoad& load, std::string_view text, jt::S
   return {};
 }
 
-Result<void> refuse_compression(const GltfLoad& load, std::string_view text, jt::Span root) {
-  // Compression we refuse, detected before tinygltf (which fails on Draco's view-less accessors
-  // and on meshopt's data-less fallback buffers with less helpful messages).
-  if (auto req = list_of(text, root, "extensionsRequired"); req) {
-    for (const jt::Span e : *req) {
-      auto name = jt::string_value(text, e);
-      if (name && (*name == "EXT_meshopt_compression" || *name == "KHR_meshopt_compression"))
-        return load.unsupported(
-            "the file requires " + *name +
-            ": its buffer views are compressed streams, so the float position bytes do not exist "
-            "in the file (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or re-pack "
-            "with gltfpack -noq and without -c/-cc)");
+// tinygltf requires a bufferView on every indices accessor, which a Draco primitive's indices
+// accessor has not (its data is in the Draco stream): the copy of the JSON that tinygltf parses
+// gives it the Draco stream's view (gltf_compressed.cpp then points it at the decoded indices).
+void prepare_draco_for_parser(std::string_view text, jt::Span root, FsContext& fs_ctx) {
+  auto meshes_json = list_of(text, root, "meshes");
+  auto accessors_json = list_of(text, root, "accessors");
+  if (!meshes_json || !accessors_json) return;
+  for (const jt::Span m : *meshes_json) {
+    if (jt::kind_of(text, m) != jt::Kind::kObject) continue;
+    auto prims = jt::member(text, m, "primitives");
+    if (!prims || jt::kind_of(text, *prims) != jt::Kind::kArray) continue;
+    auto list = jt::elements(text, *prims);
+    if (!list) continue;
+    for (const jt::Span p : *list) {
+      if (jt::kind_of(text, p) != jt::Kind::kObject) continue;
+      auto ext = jt::member(text, p, "extensions");
+      if (!ext || jt::kind_of(text, *ext) != jt::Kind::kObject) continue;
+      auto draco = jt::member(text, *ext, "KHR_draco_mesh_compression");
+      if (!draco || jt::kind_of(text, *draco) != jt::Kind::kObject) continue;
+      auto view = jt::member(text, *draco, "bufferView");
+      auto indices = jt::member(text, p, "indices");
+      if (!view || !indices || jt::kind_of(text, *view) != jt::Kind::kNumber ||
+          jt::kind_of(text, *indices) != jt::Kind::kNumber)
+        continue;
+      const std::string_view index = text.substr(indices->begin, indices->size());
+      if (index.empty() || index.size() > 9 ||
+          index.find_first_not_of("0123456789") != std::string_view::npos)
+        continue;
+      const size_t a = static_cast<size_t>(std::stoul(std::string(index)));
+      if (a >= accessors_json->size()) continue;
+      const jt::Span acc = (*accessors_json)[a];
+      if (jt::kind_of(text, acc) != jt::Kind::kObject || jt::member(text, acc, "bufferView"))
+        continue;
+      std::string ins = "\"bufferView\":";
+      ins += text.substr(view->begin, view->size());
+      ins += ",";
+      fs_ctx.inserts.push_back({acc.begin + 1, ins});
     }
   }
-  if (auto meshes_json = list_of(text, root, "meshes"); meshes_json) {
-    for (size_t mi = 0; mi < meshes_json->size(); ++mi) {
-      const jt::Span m = (*meshes_json)[mi];
-      if (jt::kind_of(text, m) != jt::Kind::kObject) continue;
-      auto prims = jt::member(text, m, "primitives");
-      if (!prims || jt::kind_of(text, *prims) != jt::Kind::kArray) continue;
-      auto list = jt::elements(text, *prims);
-      if (!list) continue;
-      for (size_t pi = 0; pi < list->size(); ++pi) {
-        const jt::Span p = (*list)[pi];
-        if (jt::kind_of(text, p) != jt::Kind::kObject) continue;
-        auto ext = jt::member(text, p, "extensions");
-        if (!ext || jt::kind_of(text, *ext) != jt::Kind::kObject) continue;
-        if (jt::member(text, *ext, "KHR_draco_mesh_compression"))
-          return load.unsupported(
-              where(mi, pi) +
-              " uses KHR_draco_mesh_compression: its positions exist only inside the compressed "
-              "Draco stream, as quantized integers with no float mantissa bits to carry data "
-              "(decode "
-              "it to plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
-      }
-    }
-  }
-  return {};
+  std::sort(fs_ctx.inserts.begin(), fs_ctx.inserts.end());
+  fs_ctx.inserts.erase(std::unique(fs_ctx.inserts.begin(), fs_ctx.inserts.end()),
+                       fs_ctx.inserts.end());
 }
 
 // Relative image uris (kept working when a save writes elsewhere).
@@ -278,15 +307,45 @@ Result<void> parse_model(const GltfLoad& load, std::string_view text, FileFormat
     loader.SetFsCallbacks(callbacks);
     std::string err, warn;
     bool ok = false;
+    // With meshopt fallback buffers, tinygltf parses a copy of the JSON that gives them uris
+    // (the indices of everything stay the same; our own spans keep referring to `text`).
+    std::string edited;
+    std::vector<uint8_t> edited_glb;
+    std::string_view parse_text = text;
+    std::span<const uint8_t> parse_bytes = bytes;
+    if (!fs_ctx.inserts.empty()) {
+      size_t from = 0;
+      for (const auto& [at, ins] : fs_ctx.inserts) {
+        edited.append(text.substr(from, at - from));
+        edited += ins;
+        from = at;
+      }
+      edited.append(text.substr(from));
+      parse_text = edited;
+      if (format == FileFormat::kGlb) {
+        std::string chunk = edited;
+        while (chunk.size() % 4) chunk += ' ';
+        const size_t rest = 20 + size_t{read_u32(bytes.data() + 12)};  // the JSON chunk's end
+        append_u32(edited_glb, kGlbMagic);
+        append_u32(edited_glb, 2);
+        append_u32(edited_glb, static_cast<uint32_t>(12 + 8 + chunk.size() + bytes.size() - rest));
+        append_u32(edited_glb, static_cast<uint32_t>(chunk.size()));
+        append_u32(edited_glb, kChunkJson);
+        edited_glb.insert(edited_glb.end(), chunk.begin(), chunk.end());
+        edited_glb.insert(edited_glb.end(), bytes.begin() + static_cast<ptrdiff_t>(rest),
+                          bytes.end());
+        parse_bytes = edited_glb;
+      }
+    }
     try {
       if (format == FileFormat::kGlb) {
-        if (bytes.size() > std::numeric_limits<unsigned int>::max())
+        if (parse_bytes.size() > std::numeric_limits<unsigned int>::max())
           return load.unsupported("GLB files of 4 GiB or more");
-        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
-                                         static_cast<unsigned int>(bytes.size()), "");
+        ok = loader.LoadBinaryFromMemory(&model, &err, &warn, parse_bytes.data(),
+                                         static_cast<unsigned int>(parse_bytes.size()), "");
       } else {
-        ok = loader.LoadASCIIFromString(&model, &err, &warn, text.data(),
-                                        static_cast<unsigned int>(text.size()), "");
+        ok = loader.LoadASCIIFromString(&model, &err, &warn, parse_text.data(),
+                                        static_cast<unsigned int>(parse_text.size()), "");
       }
     } catch (const std::exception& e) {
       ok = false;
@@ -324,23 +383,11 @@ Result<void> find_position_accessors(const GltfLoad& load, Reservoir& res) {
   std::vector<int>& slot_of_accessor = res.slot_of_accessor;
   std::vector<int>& position_accessors = res.position_accessors;
   slot_of_accessor.assign(model.accessors.size(), -1);
-  auto uses_meshopt = [&](int view) {
-    if (view < 0 || static_cast<size_t>(view) >= model.bufferViews.size()) return false;
-    const auto& ext = model.bufferViews[static_cast<size_t>(view)].extensions;
-    return ext.count("EXT_meshopt_compression") != 0 || ext.count("KHR_meshopt_compression") != 0;
-  };
+
   for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
     const auto& prims = model.meshes[mi].primitives;
     for (size_t pi = 0; pi < prims.size(); ++pi) {
       const tinygltf::Primitive& p = prims[pi];
-      if (p.extensions.count("KHR_draco_mesh_compression"))
-        return load.unsupported(
-            where(mi, pi) +
-            " uses KHR_draco_mesh_compression: its positions exist only inside the compressed "
-            "Draco "
-            "stream, as quantized integers with no float mantissa bits to carry data (decode it "
-            "to "
-            "plain float accessors first, e.g. `gltf-transform cp in.glb out.glb`)");
       auto it = p.attributes.find("POSITION");
       if (it == p.attributes.end()) continue;
       const int a = it->second;
@@ -365,25 +412,10 @@ Result<void> find_position_accessors(const GltfLoad& load, Reservoir& res) {
             ") is a sparse accessor: its values are split between a base buffer view and sparse "
             "substitutions, which meshbits does not rewrite (densify it first, e.g. "
             "`gltf-transform sparse in.gltf out.glb --ratio 0`)");
-      if (uses_meshopt(acc.bufferView))
-        return load.unsupported(
-            "POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) + ") uses bufferView " +
-            std::to_string(acc.bufferView) +
-            ", compressed with EXT_meshopt_compression: the file holds only the compressed "
-            "stream, "
-            "not the float bytes (decode it first, e.g. `gltf-transform cp in.glb out.glb`, or "
-            "re-pack with gltfpack -noq and without -c/-cc)");
       if (acc.bufferView < 0)
         return load.unsupported(
             "POSITION accessor " + std::to_string(a) + " (" + where(mi, pi) +
             ") has no bufferView (all zeros): there are no stored positions to use");
-      if (p.indices >= 0 && static_cast<size_t>(p.indices) < model.accessors.size() &&
-          uses_meshopt(model.accessors[static_cast<size_t>(p.indices)].bufferView))
-        return load.unsupported(
-            "the indices of " + where(mi, pi) +
-            " are compressed with EXT_meshopt_compression (decode it first, e.g. "
-            "`gltf-transform cp "
-            "in.glb out.glb`)");
       if (slot_of_accessor[static_cast<size_t>(a)] < 0) {
         slot_of_accessor[static_cast<size_t>(a)] = 0;
         position_accessors.push_back(a);
@@ -594,16 +626,19 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
   if (auto r = check_integer_fields(load, text, *root); !r) return r.error();
   if (auto r = read_buffer_uris(load, text, *root, path, format, options, in_memory, fs_ctx); !r)
     return r.error();
-  if (auto r = refuse_compression(load, text, *root); !r) return r.error();
+  prepare_draco_for_parser(text, *root, fs_ctx);
   if (auto r = read_image_uris(load, text, *root, path); !r) return r.error();
 
   if (auto r = parse_model(load, text, format, fs_ctx, model); !r) return r.error();
+  auto compressed = decode_compressed(load, model);  // meshopt views, Draco primitives
+  if (!compressed) return compressed.error();
 
   // The reservoir: which accessors, where their bytes are, what else shares them, vertex numbers.
   Reservoir res;
   if (auto r = find_position_accessors(load, res); !r) return r.error();
   if (auto r = locate_positions(load, res); !r) return r.error();
   g.write_refusal = aliasing_refusal(model, res.ranges, res.slot_of_accessor);
+  if (!compressed->empty()) g.write_refusal = *compressed;
   auto vertex_count = number_vertices(load, res);
   if (!vertex_count) return vertex_count.error();
   MeshFileState state;

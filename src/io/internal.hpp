@@ -58,9 +58,11 @@ bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
 // ---- glTF ----------------------------------------------------------------------------------
 
 struct GltfBuffer {
-  enum class Kind { kGlbBin, kDataUri, kExternal };
+  // kDecoded: bytes meshbits decoded from a compressed stream (a meshopt fallback buffer, the
+  // buffer of decoded Draco primitives); such a file is never written (GltfState::write_refusal).
+  enum class Kind { kGlbBin, kDataUri, kExternal, kDecoded };
   Kind kind = Kind::kGlbBin;
-  std::vector<uint8_t> data;   // kDataUri / kExternal: the bytes; kGlbBin: empty (see GltfState)
+  std::vector<uint8_t> data;   // kDataUri / kExternal / kDecoded: the bytes; kGlbBin: empty
   std::filesystem::path file;  // kExternal: the file the bytes came from
   json_text::Span uri;         // kDataUri / kExternal: the uri string value in the JSON text
   size_t byte_length = 0;

@@ -714,7 +714,9 @@ TEST(Gltf, MorphTargetDeltasAreNotInTheReservoirAndStayUnchanged) {
   EXPECT_EQ(gltf_floats(read_gltf_doc(dir / "o.glb"), da, 3), delta);
 }
 
-TEST(Gltf, MeshoptCompressedPositionsAreRefusedNamingTheExtension) {
+// Meshopt streams are decoded (io_compressed_test: real files); plain bytes labelled as one are
+// a stream that does not decode.
+TEST(Gltf, MeshoptStreamThatDoesNotDecodeIsAParseErrorNamingTheExtension) {
   Fixture f = cube();
   f.j["bufferViews"][0]["extensions"] = {{"EXT_meshopt_compression",
                                           {{"buffer", 0},
@@ -726,7 +728,7 @@ TEST(Gltf, MeshoptCompressedPositionsAreRefusedNamingTheExtension) {
   TempDir dir;
   auto m = MeshFile::load(write_fixture(f, dir.path(), "meshopt", Layout::kGlb));
   ASSERT_FALSE(m);
-  EXPECT_EQ(m.status(), Status::kUnsupported);
+  EXPECT_EQ(m.status(), Status::kParseError);
   EXPECT_NE(m.error().message.find("EXT_meshopt_compression"), std::string::npos)
       << m.error().message;
 }

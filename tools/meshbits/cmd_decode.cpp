@@ -212,6 +212,10 @@ int run_decode(const DecodeArgs& a) {
   }
   const PayloadInspection& p = *payload;
   const Container& c = p.container;
+  if (!p.axes.is_identity())
+    std::cerr << a.input << ": axes: " << p.axes.describe()
+              << " (the file's axes were relabelled since the encode; AO decoded in the encode's "
+                 "frame)\n";
 
   // The AO record that becomes OUT: --name, else the one named "ao", else the only one.
   const Record* chosen = nullptr;

@@ -10,10 +10,18 @@
 namespace meshbits::cli {
 namespace {
 
+// "axes: (x, z, -y) (...)\n" for a payload found under a relabelling of the file's axes.
+std::string axes_line(const LocatedPayload& p) {
+  std::string s = "axes: ";
+  s += p.axes.describe();
+  s += " (the file's axes were relabelled since the encode)\n";
+  return s;
+}
+
 // Loads FILE and locates its payload (no record is decoded: extract and verify need only the
 // container); on failure prints the error and sets `code`.
-std::optional<LocatedPayload> load_payload(
-    const std::string& path, int& code, std::vector<std::filesystem::path>* inputs = nullptr) {
+std::optional<LocatedPayload> load_payload(const std::string& path, int& code,
+                                           std::vector<std::filesystem::path>* inputs = nullptr) {
   std::optional<MeshFile> file = load_positions(path, code);
   if (!file) return std::nullopt;
   if (inputs) *inputs = file->input_files();
@@ -47,6 +55,7 @@ int run_extract(const std::string& path, const std::string& name, bool has_name,
   }
   if (!found) return fail(path, found.error());
   const Record* rec = *found;
+  if (!p->axes.is_identity()) std::cerr << path << ": " << axes_line(*p);
   if (out == "-") {
     if (std::fwrite(rec->body.data(), 1, rec->body.size(), stdout) != rec->body.size() ||
         std::fflush(stdout) != 0) {
@@ -70,18 +79,19 @@ int run_verify(const std::string& path, bool json, bool quiet) {
     return code;
   }
   if (json) {
-    std::cout << nlohmann::json{{"file", path},
-                                {"ok", true},
-                                {"records", p->container.records.size()},
-                                {"bits", p->bits},
-                                {"settings", p->container.settings.describe(p->e_ref)}}
-                     .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
-              << "\n";
+    nlohmann::json j = {{"file", path},
+                        {"ok", true},
+                        {"records", p->container.records.size()},
+                        {"bits", p->bits},
+                        {"settings", p->container.settings.describe(p->e_ref)}};
+    if (!p->axes.is_identity()) j["axes"] = p->axes.describe();
+    std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else if (!quiet) {
     std::cout << path << ": ok, " << p->container.records.size() << " record"
               << (p->container.records.size() == 1 ? "" : "s") << " ("
               << describe_records(p->container, false) << "), " << p->bits
               << " bits, checksums match\n";
+    if (!p->axes.is_identity()) std::cout << axes_line(*p);
   }
   return kExitOk;
 }

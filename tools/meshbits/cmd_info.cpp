@@ -103,6 +103,7 @@ void print_info_json(const std::string& path, const MeshFile& file, const MeshIn
                         {"bits", payload->bits},
                         {"groups", payload->groups_used},
                         {"settings", payload->container.settings.describe(payload->e_ref)}};
+    if (!payload->axes.is_identity()) p["axes"] = payload->axes.describe();
     if (const auto& red = payload->redundancy) {
       p["redundancy"] = {{"parity_fraction", red->parity_fraction()},
                          {"codewords", red->codewords},
@@ -168,6 +169,9 @@ void print_info_text(const std::string& path, const MeshFile& file, const MeshIn
     o << "payload:      " << c.records.size() << " record" << (c.records.size() == 1 ? "" : "s")
       << ", " << payload->bits << " bits in " << payload->groups_used << " groups, "
       << c.settings.describe(payload->e_ref) << "\n";
+    if (!payload->axes.is_identity())
+      o << "axes:         " << payload->axes.describe()
+        << " (the file's axes were relabelled since the encode)\n";
     if (const auto& red = payload->redundancy) {
       o << "redundancy:   " << red->describe() << "; capacity cost x"
         << format_number(red->cost_ratio()) << " (holds about "

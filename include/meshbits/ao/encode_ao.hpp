@@ -73,12 +73,24 @@ inline Result<DecodedAo> decode_ao_groups(const Reservoir& res, const Container&
   return out;
 }
 
-// Same from the positions alone: locate(), then the above. Errors: also those of locate()
-// (kNoPayload, kChecksumMismatch, ...). Cost: O(n log n) (a reservoir, a locate, a layout).
+// Same from the positions alone: locate(), then the above. A file whose axes were relabelled
+// since the encode (locate(), docs/format.md section 6) is decoded in the encode's frame: the
+// groups are those of the relabelling undone, and the values are per vertex (same vertex order),
+// so vertex_ao needs no mapping back. Errors: also those of locate() (kNoPayload,
+// kChecksumMismatch, ...). Cost: O(n log n) (a reservoir, a locate, a layout; a relabelled file
+// also a relabelled copy and its reservoir).
 inline Result<DecodedAo> decode_ao_groups(std::span<const float> positions,
                                           std::string_view name = {}) {
   const Reservoir res(positions);
   Result<LocatedPayload> p = read_payload(res);
+  if (!p) {
+    Result<LocatedPayload> q = locate_relabelled(positions);  // as locate() decides
+    if (!q && (q.status() == Status::kNoPayload || p.status() != Status::kNoPayload))
+      return Result<DecodedAo>(p.error());
+    if (!q) return Result<DecodedAo>(q.error());
+    const std::vector<float> encoded = q->axes.unmap(positions);
+    return decode_ao_groups(Reservoir(encoded), q->container, name);
+  }
   if (!p) return Result<DecodedAo>(p.error());
   return decode_ao_groups(res, p->container, name);
 }

@@ -50,6 +50,10 @@ struct PayloadInspection {
   // (Reservoir::masked_bounds()): the frame fracture records are quantized in (fracture_frame()).
   std::array<std::array<float, 3>, 2> frame{};
   Layout layout;                          // complete, under container.settings: the groups
+  // How the file's axes were relabelled since the encode (locate(), docs/format.md section 6):
+  // when not the identity, layout and frame are those of axes.unmap(positions) (the encode's
+  // frame; AO values are per vertex and need no mapping back).
+  AxisPermutation axes;
   // Set when the container was read from the redundant layout (docs/format.md section 12).
   std::optional<RedundancyInfo> redundancy;
   std::vector<RecordInspection> records;  // one per container.records[i], same order
@@ -105,10 +109,30 @@ inline Result<PayloadInspection> inspect_payload(const Reservoir& res) {
   return out;
 }
 
-// Same from the positions alone (x,y,z floats per vertex). Cost: plus a Reservoir of the
-// positions (one sort, O(n log n), 8 bytes per coordinate, freed on return).
+namespace inspect_detail {
+// inspect_payload(res) of the positions `res` was built from, then, when they carry no payload as
+// they are, under the other axis permutations (locate_relabelled()).
+inline Result<PayloadInspection> inspect_any_axes(const Reservoir& res,
+                                                  std::span<const float> positions) {
+  Result<PayloadInspection> as_is = inspect_payload(res);
+  if (as_is.ok()) return as_is;
+  Result<LocatedPayload> q = locate_relabelled(positions);  // as locate() decides
+  if (!q && (q.status() == Status::kNoPayload || as_is.status() != Status::kNoPayload))
+    return as_is;
+  if (!q) return Result<PayloadInspection>(q.error());
+  const std::vector<float> encoded = q->axes.unmap(positions);
+  Result<PayloadInspection> out = inspect_payload(Reservoir(encoded));
+  if (out) out->axes = q->axes;
+  return out;
+}
+}  // namespace inspect_detail
+
+// Same from the positions alone, under every axis permutation as locate() tries them (the
+// reservoir overload reads the positions as they are). Cost: plus a Reservoir of the positions
+// (one sort, O(n log n), 8 bytes per coordinate, freed on return); a relabelled file also a
+// relabelled copy and its reservoir.
 inline Result<PayloadInspection> inspect_payload(std::span<const float> positions) {
-  return inspect_payload(Reservoir(positions));
+  return inspect_detail::inspect_any_axes(Reservoir(positions), positions);
 }
 
 // What a mesh can carry under one setting.
@@ -152,7 +176,7 @@ inline MeshInspection inspect_mesh(std::span<const float> positions,
   capacity.reserve(settings.size() + 1);
   capacity.push_back(capacity_at(res, res.default_settings()));
   for (const ReservoirSettings s : settings) capacity.push_back(capacity_at(res, s));
-  return {res.stats(), std::move(capacity), inspect_payload(res)};
+  return {res.stats(), std::move(capacity), inspect_detail::inspect_any_axes(res, positions)};
 }
 
 }  // namespace meshbits

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -49,31 +50,50 @@ struct RecordInfo {
 // (payload.hpp) under the identity first, then under the 47 other signed axis permutations
 // (docs/format.md section 6): `axes` of the result says how the file's axes were relabelled since
 // the encode (identity for a file read as it was written). Errors: kNoPayload (none),
-// kUnsupportedVersion, kTruncated, kChecksumMismatch, kMalformedRecord (of the first permutation
-// with a valid header; a relabelled one says so in the message). Never writes.
+// kUnsupportedVersion, kTruncated, kChecksumMismatch, kMalformedRecord (when no permutation reads
+// a valid container: the error of the first with a valid header; a relabelled one says so in the
+// message). Never writes.
 // Cost: a file that carries a payload as written: a Reservoir of the positions (one sort,
 // O(n log n), 8 bytes per coordinate) plus the reads, as before permutations were tried. No
 // payload (the worst case): that plus axis_detail::first_stream_bits() (3 more sorts, O(n) per
 // candidate), plus one relabelled copy and Reservoir per permutation whose magic matches.
+inline Result<LocatedPayload> locate_relabelled(std::span<const float> positions);
 inline Result<LocatedPayload> locate(std::span<const float> positions) {
   Result<LocatedPayload> identity = read_payload(Reservoir(positions));
-  if (identity.status() != Status::kNoPayload) return identity;
+  if (identity.ok()) return identity;
+  // A damaged reading may be a symmetric mesh read under the wrong permutation: try the others.
+  Result<LocatedPayload> other = locate_relabelled(positions);
+  if (other.ok() || identity.status() == Status::kNoPayload) return other;
+  return identity;
+}
+
+// The second half of locate(): the 47 permutations other than the identity, for a caller that
+// read nothing valid under the identity (with its own Reservoir). The first permutation that
+// reads a valid container, else the error of the first one with a valid header, else kNoPayload.
+// Cost: as locate()'s second half.
+inline Result<LocatedPayload> locate_relabelled(std::span<const float> positions) {
+  std::optional<Result<LocatedPayload>> first_error;
   for (const unsigned t : axis_detail::magic_permutations(positions)) {
     const AxisPermutation axes = AxisPermutation::from_index(t);
     const std::vector<float> encoded = axes.unmap(positions);
     Result<LocatedPayload> p = read_payload(Reservoir(encoded));
     if (p.status() == Status::kNoPayload) continue;
     if (!p.ok()) {
-      std::string m = p.error().message;
-      m += " (read with the file's axes relabelled ";
-      m += axes.describe();
-      m += ")";
-      return Result<LocatedPayload>(p.status(), m);
+      if (!first_error) {
+        std::string m = p.error().message;
+        m += " (read with the file's axes relabelled ";
+        m += axes.describe();
+        m += ")";
+        first_error.emplace(p.status(), m);
+      }
+      continue;
     }
     p->axes = axes;
     return p;
   }
-  return identity;
+  if (first_error) return *first_error;
+  return Result<LocatedPayload>(Status::kNoPayload,
+                                "no meshbits payload under any axis relabelling");
 }
 
 // Type, name and size of every record, in container order. O(records).

@@ -112,8 +112,8 @@ int run_render(const RenderArgs& a) {
   if (!a.ao.empty() && a.ao != "decode" && a.ao != "bake")
     return usage_error("--ao takes no value (decode the AO record) or =bake, got '" + a.ao + "'");
   if (a.fragments && !a.ao.empty()) return usage_error("--ao and --fragments cannot be combined");
-  if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1e30)
-    return usage_error("--explode must be a finite distance of at most 1e30 mesh units");
+  if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1000)
+    return usage_error("--explode must be a finite factor of the mesh's diagonal, at most 1000");
   if (a.explode != 0 && !a.fragments) return usage_error("--explode needs --fragments");
   if (std::filesystem::path(a.output).extension() != ".png" && a.output != "-" &&
       a.output.rfind("/dev/", 0) != 0)
@@ -349,7 +349,7 @@ void add_render(CLI::App& app, Commands& out) {
   cmd->add_flag("--fragments", a->fragments,
                 "Render the fracture record's fragments in distinct colours (cut faces apart)");
   cmd->add_option("--explode", a->explode,
-                  "With --fragments: move each fragment this far (mesh units) from the centre");
+                  "With --fragments: explode factor of the diagonal, as in meshbits fracture");
   cmd->add_option("--name", a->name, "AO or fracture record to use (default: the only one)");
   cmd->add_flag("--wireframe-free", a->wireframe_free,
                 "Shaded surfaces only (the default and only mode: no edges are drawn)");

@@ -49,7 +49,7 @@ struct PayloadInspection {
   // The mesh's bounding box with the slot bits under container.settings cleared
   // (Reservoir::masked_bounds()): the frame fracture records are quantized in (fracture_frame()).
   std::array<std::array<float, 3>, 2> frame{};
-  Layout layout;                          // complete, under container.settings: the groups
+  Layout layout;  // complete, under container.settings: the groups
   // How the file's axes were relabelled since the encode (locate(), docs/format.md section 6):
   // when not the identity, layout and frame are those of axes.unmap(positions) (the encode's
   // frame; AO values are per vertex and need no mapping back).

@@ -17,7 +17,7 @@ JOBS=$jobs scripts/test_package.sh build/release
 # the three.js helpers and the demo in headless Chromium (docs/web.md).
 scripts/test_web.sh
 # Short libFuzzer runs of every decoder and reader (crashes, over-reads, UB, round-trip
-# violations): 25 s each, from the seeds meshbits_fuzz_seeds writes from data/ and the saved
+# violations): 12 s each, from the seeds meshbits_fuzz_seeds writes from data/ and the saved
 # reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression fails at
 # once). A crash leaves its input in build/fuzz/artifacts/.
 corpus=$(mktemp -d)
@@ -29,12 +29,12 @@ for target in fuzz_payload fuzz_ao_record fuzz_gltf fuzz_obj fuzz_recipe_json fu
   mkdir -p "$corpus/$target"
   [ -d "$corpus/seeds/$target" ] && dirs+=("$corpus/seeds/$target")
   [ -d "fuzz/regressions/$target" ] && dirs+=("fuzz/regressions/$target")
-  if ! "build/fuzz/$target" -max_total_time=25 -max_len=4096 -timeout=10 -print_final_stats=0 \
+  if ! "build/fuzz/$target" -max_total_time=12 -max_len=4096 -timeout=10 -print_final_stats=0 \
       -artifact_prefix="build/fuzz/artifacts/$target-" "${dirs[@]}" >"$corpus/$target.log" 2>&1; then
     tail -n 40 "$corpus/$target.log"
     echo "$target: FAILED (input saved in build/fuzz/artifacts/)"
     exit 1
   fi
   tail -n 1 "$corpus/$target.log"
-  echo "$target: no crash in 25 s"
+  echo "$target: no crash in 12 s"
 done

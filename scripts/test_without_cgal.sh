@@ -20,6 +20,12 @@ cmake --preset release -B "$build" --no-warn-unused-cli "${launcher[@]}" \
 # writes <name>[1]_tests.cmake). The preset's generator is Ninja.
 mapfile -t tests < <(ninja -C "$build" -t targets all |
   sed -n 's/^\([A-Za-z0-9_]*\)\[1\]_tests\.cmake: .*/\1/p' | sort -u)
+# Plus the programs registered with a plain add_test() (the C API tests): the executable targets
+# whose names are also test names.
+mapfile -t plain < <(comm -12 \
+  <(ninja -C "$build" -t targets all | sed -n 's/^\([A-Za-z0-9_]*\): C[A-Z]*_EXECUTABLE_LINKER__.*/\1/p' | sort -u) \
+  <(ctest --test-dir "$build" -N 2>/dev/null | sed -n 's/^ *Test *#[0-9]*: \([A-Za-z0-9_]*\)$/\1/p' | sort -u))
+tests+=("${plain[@]}")
 if [ "${#tests[@]}" -eq 0 ]; then
   echo "test_without_cgal: no test targets found in $build" >&2
   exit 1

@@ -17,6 +17,7 @@ option(EXAMPLES_FRACTURE "Build fracture_mesh (meshbits::io, meshbits::boolean_c
 if(MESHBITS_SOURCE_DIR)
   # Only the modules these programs use (each a normal variable the subproject's option() honours).
   set(MESHBITS_WITH_AO OFF)
+  set(MESHBITS_WITH_RENDER OFF)
   if(NOT EXAMPLES_FRACTURE)
     set(MESHBITS_WITH_IO OFF)
     set(MESHBITS_WITH_FRACTURE OFF)

@@ -11,17 +11,12 @@
 #include <tbb/task_arena.h>
 
 #include "meshbits/fracture/boolean.hpp"
+#include "union_find.hpp"
 
 namespace meshbits {
 namespace {
 
-uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
-  while (parent[x] != x) {
-    parent[x] = parent[parent[x]];
-    x = parent[x];
-  }
-  return x;
-}
+using fracture_detail::find_root;
 
 struct Fracturer {
   const BooleanEngine& engine;

@@ -8,17 +8,12 @@
 #include <string>
 #include <utility>
 #include <vector>
+#include "union_find.hpp"
 
 namespace meshbits {
 namespace {
 
-uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
-  while (parent[x] != x) {
-    parent[x] = parent[parent[x]];
-    x = parent[x];
-  }
-  return x;
-}
+using fracture_detail::find_root;
 
 // One use of an undirected edge (lo, hi) by a triangle, forward when it runs lo -> hi.
 struct EdgeUse {

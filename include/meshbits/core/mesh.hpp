@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "meshbits/core/attributes.hpp"
+
 namespace meshbits {
 
 struct Instance {
@@ -38,6 +40,13 @@ struct FragmentMesh {
   std::vector<uint32_t> triangles;  // 3 vertex numbers per triangle, counter-clockwise = front
   std::vector<uint8_t> interior;  // 1 per triangle: 1 = face created by a cut, 0 = original surface
   std::array<float, 3> offset{0, 0, 0};  // translation of the fragment's node
+  // With DecodeFractureOptions::attributes: the input surface's channels (same names, plus NORMAL
+  // and TEXCOORD_0 when the input lacks them), one element per fragment VERTEX (vertices are split
+  // where the input's attributes are, e.g. UV seams, and at the crack's rim). Empty: positions only.
+  std::vector<AttributeChannel> attributes;
+  // Per triangle: the input's material index for surface faces, kInteriorMaterial for cut faces
+  // (attributes.hpp). Empty: not known (every surface face in the default material).
+  std::vector<int32_t> materials;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }

@@ -19,7 +19,11 @@ meshbits_add_library(io
   src/io/gltf_scene.cpp
   src/io/gltf_uri.cpp
   src/io/obj.cpp
-  src/io/json_text.cpp)
+  src/io/json_text.cpp
+  src/io/surface.cpp
+  src/io/gltf_surface.cpp
+  src/io/obj_surface.cpp
+  src/io/fragments_write.cpp)
 target_link_libraries(meshbits_io
   PUBLIC meshbits_core
   PRIVATE TinyGLTF::TinyGLTF $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> meshbits_warnings)
@@ -44,6 +48,12 @@ if(MESHBITS_BUILD_TESTS)
     LIBS meshbits_io nlohmann_json::nlohmann_json)
   target_include_directories(io_test PRIVATE ${PROJECT_SOURCE_DIR}/src)  # io/json_text.hpp (unit-tested)
   target_compile_definitions(io_test PRIVATE
+    MESHBITS_GLTF_VALIDATOR="${PROJECT_SOURCE_DIR}/tests/validator/validate.mjs")
+  # Surface attributes, materials and the fragment writer (stb_image_write makes test textures).
+  meshbits_add_test(io_surface_test SOURCES tests/io/io_surface_test.cpp
+    LIBS meshbits_io nlohmann_json::nlohmann_json)
+  target_include_directories(io_surface_test SYSTEM PRIVATE /usr/include/stb)
+  target_compile_definitions(io_surface_test PRIVATE
     MESHBITS_GLTF_VALIDATOR="${PROJECT_SOURCE_DIR}/tests/validator/validate.mjs")
   # Lossless compressed inputs and axis-relabelled files (gltf-transform from tests/validator).
   meshbits_add_test(io_compressed_test SOURCES tests/io/io_compressed_test.cpp LIBS meshbits_io)

@@ -17,6 +17,7 @@
 
 #include "internal.hpp"
 #include "meshbits/io/mesh_file.hpp"
+#include "surface_internal.hpp"
 
 namespace meshbits {
 namespace fs = std::filesystem;
@@ -573,6 +574,7 @@ Result<MeshFile> MeshFile::load(const fs::path& path, const LoadOptions& options
   if (!state) return state.error();
   auto impl = std::make_unique<Impl>();
   static_cast<detail::MeshFileState&>(*impl) = std::move(*state);
+  impl->allow_outside_uris = options.allow_outside_uris;
   return MeshFile(std::move(impl));
 }
 
@@ -610,6 +612,27 @@ Result<void> MeshFile::check_writable() const {
     return Error{Status::kUnsupported,
                  detail::file_prefix(impl_->path) + impl_->gltf->write_refusal};
   return {};
+}
+
+Result<SurfaceAttributes> MeshFile::surface_attributes() const {
+  if (impl_->gltf) return detail::gltf_surface_attributes(*impl_);
+  return detail::obj_surface_attributes(*impl_);
+}
+
+Result<std::vector<MaterialInfo>> MeshFile::materials() const {
+  if (impl_->gltf) return detail::gltf_materials(*impl_);
+  return detail::obj_materials(*impl_);
+}
+
+Result<void> MeshFile::check_static() const {
+  if (impl_->gltf) return detail::gltf_check_static(*impl_);
+  return {};
+}
+
+Result<void> write_fragments(const MeshFile& source, const fs::path& out,
+                             const std::vector<FragmentMesh>& fragments,
+                             const FragmentWriteOptions& options) {
+  return detail::write_fragments_impl(*source.impl_, out, fragments, options);
 }
 
 namespace {

@@ -64,6 +64,32 @@ inline std::string where(size_t mesh, size_t prim) {
   return "mesh " + std::to_string(mesh) + " primitive " + std::to_string(prim);
 }
 
+// glTF primitive modes with triangles.
+inline constexpr int kModeTriangles = 4, kModeTriangleStrip = 5, kModeTriangleFan = 6;
+
+// The triangles of a TRIANGLES / TRIANGLE_STRIP / TRIANGLE_FAN primitive of `index_count`
+// indices, as element numbers of its attributes: emit(a, b, c) for each, in draw order; strip and
+// fan triangles that repeat an element are dropped. The one triangulation of the glTF reader
+// (load_triangles() and surface_attributes() both use it, so their triangles match).
+template <class IndexAt, class Emit>
+void for_each_triangle(int mode, size_t index_count, IndexAt&& index_at, Emit&& emit) {
+  if (mode == kModeTriangles) {
+    for (size_t i = 0; i + 3 <= index_count; i += 3)
+      emit(index_at(i), index_at(i + 1), index_at(i + 2));
+  } else if (mode == kModeTriangleStrip) {
+    for (size_t i = 0; i + 3 <= index_count; ++i) {
+      const uint32_t a = index_at(i), b = index_at(i + 1 + (i % 2)), c = index_at(i + 2 - (i % 2));
+      if (a != b && b != c && a != c) emit(a, b, c);
+    }
+  } else if (mode == kModeTriangleFan && index_count > 0) {
+    const uint32_t c = index_at(0);
+    for (size_t i = 1; i + 2 <= index_count; ++i) {
+      const uint32_t a = index_at(i), b = index_at(i + 1);
+      if (a != b && b != c && a != c) emit(a, b, c);
+    }
+  }
+}
+
 // ---- gltf_uri.cpp ----------------------------------------------------------------------------
 
 bool is_data_uri(std::string_view u);

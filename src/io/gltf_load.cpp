@@ -657,10 +657,15 @@ Result<MeshFileState> load_gltf(const fs::path& path, FileFormat format, std::ve
   if (auto r = load_instances(load, *prim_tris, options.triangles, mesh); !r) return r.error();
 
   // Keep the bytes of data-URI and external buffers; the GLB BIN stays inside `bytes`.
-  for (size_t i = 0; i < g.buffers.size(); ++i)
+  for (size_t i = 0; i < g.buffers.size(); ++i) {
     if (g.buffers[i].kind != GltfBuffer::Kind::kGlbBin)
       g.buffers[i].data = std::move(model.buffers[i].data);
+    std::vector<unsigned char>().swap(model.buffers[i].data);
+  }
   g.file = std::move(bytes);
+  // The document without its buffer bytes, for the attribute and material reads (gltf_surface.cpp).
+  if (options.triangles) g.primitive_triangles = std::move(*prim_tris);
+  g.model = std::make_shared<const tinygltf::Model>(std::move(model));
   state.gltf = std::move(state_gltf);
   return state;
 }

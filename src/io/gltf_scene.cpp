@@ -7,6 +7,8 @@
 
 #include "gltf_internal.hpp"
 
+static_assert(meshbits::detail::kModeTriangleFan == TINYGLTF_MODE_TRIANGLE_FAN);
+
 namespace meshbits::detail {
 
 namespace {
@@ -162,22 +164,7 @@ Result<PrimitiveTriangles> load_triangles(const GltfLoad& load,
         mesh.triangles.push_back(pa.vertex(b));
         mesh.triangles.push_back(pa.vertex(c));
       };
-      if (mode == TINYGLTF_MODE_TRIANGLES) {
-        for (size_t i = 0; i + 3 <= index_count; i += 3)
-          emit(index_at(i), index_at(i + 1), index_at(i + 2));
-      } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-        for (size_t i = 0; i + 3 <= index_count; ++i) {
-          const uint32_t a = index_at(i), b = index_at(i + 1 + (i % 2)),
-                         c = index_at(i + 2 - (i % 2));
-          if (a != b && b != c && a != c) emit(a, b, c);
-        }
-      } else if (index_count > 0) {
-        const uint32_t c = index_at(0);
-        for (size_t i = 1; i + 2 <= index_count; ++i) {
-          const uint32_t a = index_at(i), b = index_at(i + 1);
-          if (a != b && b != c && a != c) emit(a, b, c);
-        }
-      }
+      for_each_triangle(mode, index_count, index_at, emit);
       if (mesh.triangles.size() / 3 >= std::numeric_limits<uint32_t>::max())
         return unsupported("more than 2^32 - 1 triangles");
       prim_tris[mi][pi] = {first, static_cast<uint32_t>(mesh.triangles.size() / 3) - first};

@@ -7,10 +7,15 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "json_text.hpp"
 #include "meshbits/io/mesh_file.hpp"
+
+namespace tinygltf {
+class Model;
+}
 
 namespace meshbits::detail {
 
@@ -92,6 +97,11 @@ struct GltfPositionAccessor {
 
 struct GltfState {
   std::vector<uint8_t> file;  // the .gltf / .glb bytes as read
+  // The parsed document, kept for surface_attributes()/materials()/check_static() (its buffers'
+  // bytes are dropped: they are in `buffers` and `file`), and per mesh, per primitive, its
+  // (first triangle, triangle count) in Mesh::triangles.
+  std::shared_ptr<const tinygltf::Model> model;
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> primitive_triangles;
   json_text::Span json;       // the JSON text inside `file`
   // GLB only: the BIN chunk payload [bin_begin, bin_begin + bin_size) in `file` (size 0: none).
   size_t bin_begin = 0, bin_size = 0;
@@ -132,6 +142,7 @@ struct MeshFileState {
   std::unique_ptr<GltfState> gltf;
   std::unique_ptr<ObjState> obj;
   bool in_memory = false;  // load_memory(): no input files to protect
+  bool allow_outside_uris = false;  // LoadOptions::allow_outside_uris (images, MTL files)
 };
 
 // in_memory: the bytes did not come from a file; external buffer uris are refused.

@@ -28,6 +28,19 @@ enum class FileFormat { kGltf, kGlb, kObj };
 Result<FileFormat> format_from_extension(const std::filesystem::path& path);
 
 class MeshFile;
+struct FragmentWriteOptions;
+
+// One material of a mesh file, as MeshFile::materials() reads it (glTF pbrMetallicRoughness base
+// colour; OBJ MTL Kd / d / map_Kd). The texture, if any, is decoded to RGBA8 (4 bytes per pixel,
+// rows from the top, values as stored: sRGB for a base colour texture).
+struct MaterialInfo {
+  std::string name;
+  std::array<float, 4> base_color{1, 1, 1, 1};  // linear factor (glTF baseColorFactor, OBJ Kd + d)
+  int32_t base_color_texcoord = -1;  // TEXCOORD_n set of the base colour texture, -1 none
+  uint32_t width = 0, height = 0;    // of `rgba`; 0 when there is no (readable) texture
+  std::vector<uint8_t> rgba;         // width x height x 4 bytes
+  bool double_sided = false;
+};
 
 // Write a copy of `file` (with its current positions, exactly as save() would) to `out` that also
 // carries per-vertex colours, e.g. baked ambient occlusion for viewing.
@@ -114,6 +127,44 @@ class MeshFile {
   // names both. Checked once at load; save() refuses such files too. Cost: O(1).
   Result<void> check_writable() const;
 
+  // The vertex attributes of mesh().triangles, one element per triangle corner (SurfaceAttributes,
+  // core/attributes.hpp), and the material of each triangle.
+  // glTF: every attribute of the triangle primitives except POSITION, JOINTS_n and WEIGHTS_n
+  //   (NORMAL, TANGENT, TEXCOORD_n, COLOR_n, custom _NAME), read from float, normalized integer
+  //   (converted as glTF defines) or plain integer accessors (the integer value), interleaved or
+  //   sparse; strips and fans as mesh() triangulates them. COLOR_n is always 4 components (a VEC3
+  //   colour gets alpha 1). materials: the primitive's material, kNoMaterial if none.
+  //   A primitive that lacks a channel another primitive has gets a default: NORMAL the
+  //   triangle's face normal (unit, in the mesh's frame), TANGENT (1, 0, 0, 1), TEXCOORD (0, 0),
+  //   COLOR (1, 1, 1, 1), others 0. A channel with fewer components in one primitive than in
+  //   another is padded the same way (0, and 1 for a 4th component).
+  // OBJ: `vt` (u, v as written; TEXCOORD_0, with v flipped to glTF's 1 - v) and `vn` (NORMAL, as
+  //   written) of the face corners; materials from `usemtl` (index into materials(), which lists
+  //   the MTL's materials in file order, then names used but not found). Corners without vt/vn
+  //   get the defaults above.
+  // Empty (no channels, no materials) when the file was loaded without triangles.
+  // Errors: kParseError (an attribute accessor out of range, a bad vt/vn index), with the file
+  // name. Cost: O(triangles x channels) time and memory; the glTF document is kept from load().
+  Result<SurfaceAttributes> surface_attributes() const;
+
+  // The file's materials, index = the material index in surface_attributes().materials.
+  // glTF: /materials in order: name, pbrMetallicRoughness baseColorFactor and the texCoord of
+  //   baseColorTexture, doubleSided; the base colour texture's image decoded (PNG or JPEG, stb)
+  //   from a GLB buffer view, a data: uri, or a file beside the glTF (the rules of load() for
+  //   outside uris: refused unless allow_outside_uris; load_memory() reads no file). An image
+  //   that cannot be read or decoded leaves width = height = 0 (the factor stays).
+  // OBJ: the materials of the `mtllib` files (beside the OBJ, same rules), Kd, d and map_Kd
+  //   (base_color_texcoord 0 when map_Kd is given).
+  // Cost: decoding every base colour texture once.
+  Result<std::vector<MaterialInfo>> materials() const;
+
+  // kUnsupported when the mesh is skinned (a primitive with JOINTS_n/WEIGHTS_n, a node with a
+  // skin) or morphed (a primitive with morph targets): a fracture of the rest pose would not
+  // deform with the skeleton or the targets. The message names the file and what to do (bake
+  // the pose and remove the skin/targets, e.g. in Blender: apply the Armature and shape keys).
+  // OBJ: always ok. Cost: O(primitives + nodes).
+  Result<void> check_static() const;
+
   // Write the file with the current positions to `out` atomically (temporary file + rename; on
   // failure no file is left behind). The output format must match the input's. Refuses to write
   // over the input file (or any file the input references, e.g. its .bin) unless
@@ -144,6 +195,9 @@ class MeshFile {
   Result<void> save(const std::filesystem::path& out) const { return save(out, SaveOptions{}); }
 
  private:
+  friend Result<void> write_fragments(const MeshFile&, const std::filesystem::path&,
+                                      const std::vector<FragmentMesh>&,
+                                      const FragmentWriteOptions&);
   friend Result<void> save_with_vertex_colors(const MeshFile&, const std::filesystem::path&,
                                               std::span<const float>, std::span<const float>,
                                               const MeshFile::SaveOptions&);
@@ -197,6 +251,39 @@ Result<void> write_file_atomically(const std::filesystem::path& path,
 Result<void> write_fragments_glb(const std::filesystem::path& out,
                                  const std::vector<FragmentMesh>& fragments,
                                  const WriteOptions& options = {});
+
+// How write_fragments() writes.
+struct FragmentWriteOptions {
+  // The material of the faces a cut created (FragmentMesh::materials == kInteriorMaterial, or
+  // interior == 1 when materials is empty). If the source has a material of this name, the cut
+  // faces use it; otherwise a new one (grey, double-sided: false) of this name is added.
+  std::string interior_material = "interior";
+  WriteOptions write;  // what is refused at the target (the source's files are always refused)
+};
+
+// Write fragments of `source` (decode_fracture(), FragmentMesh in core/mesh.hpp) to `out`, in the
+// format of its extension (.glb, .gltf, .obj; any source format to any of these).
+// glTF/GLB: one node + mesh per fragment (named, translated by `offset`), one primitive per
+//   material used (surface faces keep the source's material index, cut faces get the interior
+//   material), every FragmentMesh::attributes channel as a float accessor (NORMAL, TANGENT,
+//   TEXCOORD_n, COLOR_n by name; other names as _NAME). The source's materials, textures,
+//   samplers and images are copied into the output (GLB: images embedded in the BIN chunk;
+//   .gltf: a data uri or, for an image file of a .gltf source, a uri to the original file,
+//   relative to `out`). The fragment nodes are children of one node "<source stem>" that carries
+//   the transform of the source's first instance (Mesh::instances[0]), so the pieces sit where the
+//   mesh was; with several instances only the first is used (the fracture is of the mesh, not of
+//   each copy). Passes the Khronos glTF-Validator. .gltf: one file, buffers as a data uri.
+// OBJ: one `o` per fragment (vertices + offset, in the source's frame, without the node
+//   transform), `vt`/`vn` from TEXCOORD_0/NORMAL, `usemtl` per material run, and `<out stem>.mtl`
+//   beside it (mtllib) with Kd/d of each material and map_Kd naming the source's texture file
+//   (relative to `out`; embedded glTF images are written as `<out stem>_<i>.png`). No file that
+//   exists is replaced unless options.write.replace_existing (the extra files: never, unless the
+//   same output is written again); all files appear together or none (write_files_atomically).
+// Errors: kInvalidArgument (sizes that do not match, an index out of range, non-finite values, an
+// unknown extension, a target that is an input), kIoError. Cost: O(total size + images).
+Result<void> write_fragments(const MeshFile& source, const std::filesystem::path& out,
+                             const std::vector<FragmentMesh>& fragments,
+                             const FragmentWriteOptions& options = {});
 
 // Unlinks the named temporary files of the writes in progress in this process. Async-signal-safe:
 // for a SIGTERM/SIGINT handler that then ends the process (the meshbits CLI installs one).

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "gltf_internal.hpp"
 #include "surface_internal.hpp"
@@ -349,6 +350,20 @@ Result<std::vector<MaterialInfo>> gltf_materials(const MeshFileState& s) {
   const tinygltf::Model& m = *g.model;
   const Reader reader(m, g, file_prefix(s.path));
   std::map<int, DecodedImage> cache;
+  // Image uris from the JSON text (tinygltf keeps no data: uri, it decodes it for its loader).
+  nlohmann::json images;
+  auto image_uri = [&](size_t i) -> std::string {
+    if (images.is_null()) {
+      images = nlohmann::json::parse(g.json_text(), nullptr, false);
+      images = images.is_object() && images.contains("images") && images["images"].is_array()
+                   ? images["images"]
+                   : nlohmann::json::array();
+    }
+    if (i >= images.size() || !images[i].is_object() || !images[i].contains("uri") ||
+        !images[i]["uri"].is_string())
+      return {};
+    return images[i]["uri"].get<std::string>();
+  };
   auto image = [&](int index) -> const DecodedImage& {
     auto it = cache.find(index);
     if (it != cache.end()) return it->second;
@@ -359,8 +374,8 @@ Result<std::vector<MaterialInfo>> gltf_materials(const MeshFileState& s) {
     if (im.bufferView >= 0) {
       auto v = reader.view_bytes(im.bufferView, "image " + std::to_string(index));
       if (v) bytes.assign(v->begin(), v->end());
-    } else if (!im.uri.empty()) {
-      auto b = read_uri_bytes(s, s.path, im.uri, "image " + std::to_string(index));
+    } else if (const std::string uri = image_uri(static_cast<size_t>(index)); !uri.empty()) {
+      auto b = read_uri_bytes(s, s.path, uri, "image " + std::to_string(index));
       if (b) bytes = std::move(*b);
     }
     if (!bytes.empty()) d = decode_image(bytes);

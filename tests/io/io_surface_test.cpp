@@ -19,12 +19,23 @@
 #include "testing/gltf_reader.hpp"
 #include "testing/shared_data.hpp"
 
+#include <cstdio>
+#include <iostream>
+#include <set>
+
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using namespace meshbits;
 using namespace meshbits::testing;
 
 namespace {
+
+std::string slurp_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream o;
+  o << in.rdbuf();
+  return o.str();
+}
 
 // ---- independent reads of the samples ------------------------------------------------------
 
@@ -480,6 +491,236 @@ TEST(SurfaceAttributes, SpotObjUvs) {
     }
   }
   EXPECT_EQ(corner, uv->element_count());
+}
+
+// ---- write_fragments() -----------------------------------------------------------------------
+
+struct Validation {
+  bool ran = false;
+  int errors = 0;
+  std::string report;
+};
+
+Validation validate(const fs::path& file) {
+  Validation v;
+  const fs::path script = MESHBITS_GLTF_VALIDATOR;
+  if (!fs::exists(script.parent_path() / "node_modules" / "gltf-validator")) return v;
+  const std::string cmd = "node '" + script.string() + "' '" + file.string() + "' 2>/dev/null";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return v;
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof buf, p)) v.report.append(buf, n);
+  if (::pclose(p) != 0) return v;
+  const json j = json::parse(v.report, nullptr, false);
+  if (j.is_discarded()) return v;
+  v.ran = true;
+  v.errors = j["errors"].get<int>();
+  return v;
+}
+
+#define EXPECT_VALID(path)                                                              \
+  do {                                                                                  \
+    const Validation v_ = validate(path);                                               \
+    if (!v_.ran) {                                                                      \
+      if (std::getenv("CI")) ADD_FAILURE() << "glTF validator required in CI";          \
+      std::cerr << "glTF validator unavailable (npm ci in tests/validator): skipped\n"; \
+    } else {                                                                            \
+      EXPECT_EQ(v_.errors, 0) << path << ": " << v_.report;                             \
+    }                                                                                   \
+  } while (0)
+
+// Two hand-made fragments of the textured quad: attributes per vertex, materials per triangle.
+std::vector<FragmentMesh> quad_fragments() {
+  std::vector<FragmentMesh> out(2);
+  for (size_t f = 0; f < 2; ++f) {
+    FragmentMesh& fm = out[f];
+    fm.name = "fragment_00" + std::to_string(f);
+    const float x = static_cast<float>(f);
+    fm.positions = {x, 0, 0, x + 1, 0, 0, x, 1, 0, x, 0, 1};
+    fm.triangles = {0, 1, 2, 0, 2, 3, 0, 3, 1};
+    fm.interior = {0, 1, 0};
+    fm.materials = {0, kInteriorMaterial, 1};
+    fm.offset = {0, 0, f == 1 ? 0.5f : 0.0f};
+    fm.attributes = {{"NORMAL", 3, {0, 0, 1, 0, 0, 2, 0, 0, 1, 1, 0, 0}},
+                     {"TEXCOORD_0", 2, {0, 0, 1, 0, 0, 1, 0.5f, 0.25f}},
+                     {"COLOR_0", 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1}},
+                     {"AO", 1, {1, 0.5f, 0.25f, 0}}};
+  }
+  return out;
+}
+
+TEST(WriteFragments, GlbAndGltfCarryAttributesMaterialsTextureAndTransform) {
+  TempDir dir;
+  const std::vector<uint8_t> png = png_of(4, 2, 3);
+  const fs::path src = dir.path() / "quad.glb";
+  write_glb(src, textured_gltf(png, false));
+  auto file = MeshFile::load(src);
+  ASSERT_TRUE(file) << file.error().message;
+  for (const char* name : {"pieces.glb", "pieces.gltf"}) {
+    SCOPED_TRACE(name);
+    const fs::path out = dir.path() / name;
+    auto w = write_fragments(*file, out, quad_fragments());
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_VALID(out);
+    const GltfDoc d = read_gltf_doc(out);
+    const json& j = d.j;
+    // The parent node carries the source's node transform; the fragments are its children.
+    ASSERT_EQ(j["scenes"][0]["nodes"], json::array({0}));
+    const json& parent = j["nodes"][0];
+    EXPECT_EQ(parent["name"], "quad");
+    ASSERT_TRUE(parent.contains("matrix"));
+    EXPECT_EQ(parent["matrix"][12].get<double>(), 10.0);
+    ASSERT_EQ(parent["children"].size(), 2u);
+    EXPECT_EQ(j["nodes"][2]["translation"][2].get<double>(), 0.5);
+    // Materials: the source's two, then "interior"; the texture and its image copied.
+    ASSERT_EQ(j["materials"].size(), 3u);
+    EXPECT_EQ(j["materials"][0]["name"], "skin");
+    EXPECT_EQ(j["materials"][2]["name"], "interior");
+    EXPECT_EQ(j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+    EXPECT_EQ(j["textures"][0]["source"], 0);
+    EXPECT_EQ(j["samplers"][0]["magFilter"], 9729);
+    ASSERT_EQ(j["images"].size(), 1u);
+    // Read back through the library: the image decodes to the same pixels.
+    auto back = MeshFile::load(out);
+    ASSERT_TRUE(back) << back.error().message;
+    auto mats = back->materials();
+    ASSERT_TRUE(mats);
+    EXPECT_EQ((*mats)[0].rgba, pixels_of(4, 2, 3));
+    // One primitive per material, every channel as a float accessor.
+    const json& prims = j["meshes"][0]["primitives"];
+    ASSERT_EQ(prims.size(), 3u);
+    std::set<int> used;
+    for (const json& p : prims) used.insert(p["material"].get<int>());
+    EXPECT_EQ(used, (std::set<int>{0, 1, 2}));
+    const json& at = prims[0]["attributes"];
+    for (const char* sem : {"POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0", "_AO"})
+      EXPECT_TRUE(at.contains(sem)) << sem;
+    const std::vector<float> uv = gltf_floats(d, at["TEXCOORD_0"].get<size_t>(), 2);
+    EXPECT_EQ(uv, (std::vector<float>{0, 0, 1, 0, 0, 1, 0.5f, 0.25f}));
+    const std::vector<float> n = gltf_floats(d, at["NORMAL"].get<size_t>(), 3);
+    EXPECT_EQ(n[5], 1.0f);  // (0, 0, 2) renormalised
+    auto attrs = back->surface_attributes();
+    ASSERT_TRUE(attrs);
+    ASSERT_NE(attrs->find("_AO"), nullptr);
+    EXPECT_EQ(attrs->materials.size(), back->mesh().triangle_count());
+  }
+  // A source material of the interior name is used for the cut faces.
+  FragmentWriteOptions named;
+  named.interior_material = "plain";
+  const fs::path out2 = dir.path() / "named.glb";
+  ASSERT_TRUE(write_fragments(*file, out2, quad_fragments(), named));
+  EXPECT_EQ(read_gltf_doc(out2).j["materials"].size(), 2u);
+  EXPECT_VALID(out2);
+}
+
+TEST(WriteFragments, RefusesExistingOutputsAndInputs) {
+  TempDir dir;
+  const fs::path src = dir.path() / "quad.glb";
+  write_glb(src, textured_gltf(png_of(2, 2, 0), false));
+  auto file = MeshFile::load(src);
+  ASSERT_TRUE(file);
+  FragmentWriteOptions keep;
+  keep.write.replace_existing = false;
+  auto over = write_fragments(*file, src, quad_fragments(), keep);
+  ASSERT_FALSE(over);
+  EXPECT_EQ(over.status(), Status::kInvalidArgument);
+  EXPECT_FALSE(write_fragments(*file, src, quad_fragments()));  // the source, even if replacing
+  write_text(dir.path() / "taken.obj", "keep me");
+  ASSERT_FALSE(write_fragments(*file, dir.path() / "taken.obj", quad_fragments(), keep));
+  EXPECT_EQ(slurp_text(dir.path() / "taken.obj"), "keep me");
+  EXPECT_FALSE(fs::exists(dir.path() / "taken.mtl"));
+  // A sidecar that exists is never replaced by a first write: nothing is written.
+  write_text(dir.path() / "side.mtl", "mine");
+  ASSERT_FALSE(write_fragments(*file, dir.path() / "side.obj", quad_fragments()));
+  EXPECT_FALSE(fs::exists(dir.path() / "side.obj"));
+  EXPECT_EQ(slurp_text(dir.path() / "side.mtl"), "mine");
+  // Bad fragments.
+  std::vector<FragmentMesh> bad = quad_fragments();
+  bad[0].attributes[1].values.pop_back();
+  EXPECT_EQ(write_fragments(*file, dir.path() / "bad.glb", bad).status(), Status::kInvalidArgument);
+  bad = quad_fragments();
+  bad[0].materials[0] = 7;
+  EXPECT_EQ(write_fragments(*file, dir.path() / "bad.glb", bad).status(), Status::kInvalidArgument);
+  EXPECT_FALSE(fs::exists(dir.path() / "bad.glb"));
+}
+
+TEST(WriteFragments, ObjAndMtlParseBack) {
+  TempDir dir;
+  const fs::path src = dir.path() / "quad.glb";
+  write_glb(src, textured_gltf(png_of(4, 2, 3), false));
+  auto file = MeshFile::load(src);
+  ASSERT_TRUE(file);
+  const fs::path out = dir.path() / "pieces.obj";
+  const std::vector<FragmentMesh> frags = quad_fragments();
+  auto w = write_fragments(*file, out, frags);
+  ASSERT_TRUE(w) << w.error().message;
+  ASSERT_TRUE(fs::exists(dir.path() / "pieces.mtl"));
+  ASSERT_TRUE(fs::exists(dir.path() / "pieces_0.png"));  // the GLB's embedded image
+  std::map<std::string, size_t> count;
+  std::ifstream in(out);
+  std::string line;
+  while (std::getline(in, line)) ++count[line.substr(0, line.find(' '))];
+  EXPECT_EQ(count["o"], 2u);
+  EXPECT_EQ(count["v"], 8u);
+  EXPECT_EQ(count["vt"], 8u);
+  EXPECT_EQ(count["vn"], 8u);
+  EXPECT_EQ(count["f"], 6u);
+  EXPECT_EQ(count["usemtl"], 6u);
+  const std::string mtl = slurp_text(dir.path() / "pieces.mtl");
+  EXPECT_NE(mtl.find("newmtl skin"), std::string::npos);
+  EXPECT_NE(mtl.find("map_Kd pieces_0.png"), std::string::npos);
+  EXPECT_NE(mtl.find("newmtl interior"), std::string::npos);
+  // Read back with the library: the same triangles, UVs, normals, materials and texture.
+  auto back = MeshFile::load(out);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->mesh().triangle_count(), 6u);
+  EXPECT_EQ(back->mesh().instances.size(), 2u);
+  auto a = back->surface_attributes();
+  ASSERT_TRUE(a) << a.error().message;
+  const AttributeChannel* uv = a->find("TEXCOORD_0");
+  ASSERT_NE(uv, nullptr);
+  for (size_t t = 0; t < 3; ++t)
+    for (size_t k = 0; k < 3; ++k) {
+      const uint32_t v = frags[0].triangles[3 * t + k];
+      EXPECT_FLOAT_EQ(uv->values[(3 * t + k) * 2], frags[0].attributes[1].values[2 * v]);
+      EXPECT_FLOAT_EQ(uv->values[(3 * t + k) * 2 + 1], frags[0].attributes[1].values[2 * v + 1]);
+    }
+  auto mats = back->materials();
+  ASSERT_TRUE(mats);
+  ASSERT_EQ(mats->size(), 3u);
+  EXPECT_EQ((*mats)[a->materials[0]].name, "skin");
+  EXPECT_EQ((*mats)[a->materials[1]].name, "interior");
+  EXPECT_EQ((*mats)[a->materials[0]].rgba, pixels_of(4, 2, 3));
+  // The same output again replaces its own files.
+  EXPECT_TRUE(write_fragments(*file, out, frags));
+}
+
+TEST(WriteFragments, ObjSourceTextureIsReferenced) {
+  TempDir dir;
+  const std::vector<uint8_t> png = png_of(2, 2, 1);
+  fs::create_directories(dir.path() / "in");
+  write_text(dir.path() / "in" / "wood.png",
+             {reinterpret_cast<const char*>(png.data()), png.size()});
+  write_text(dir.path() / "in" / "box.mtl", "newmtl wood\nKd 1 1 1\nmap_Kd wood.png\n");
+  write_text(dir.path() / "in" / "box.obj",
+             "mtllib box.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nusemtl wood\n"
+             "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+  auto file = MeshFile::load(dir.path() / "in" / "box.obj");
+  ASSERT_TRUE(file);
+  std::vector<FragmentMesh> frags = quad_fragments();
+  for (FragmentMesh& fm : frags) fm.materials = {0, kInteriorMaterial, 0};
+  fs::create_directories(dir.path() / "out");
+  ASSERT_TRUE(write_fragments(*file, dir.path() / "out" / "p.obj", frags));
+  EXPECT_NE(slurp_text(dir.path() / "out" / "p.mtl").find("map_Kd ../in/wood.png"),
+            std::string::npos);
+  const fs::path glb = dir.path() / "out" / "p.glb";
+  ASSERT_TRUE(write_fragments(*file, glb, frags));
+  EXPECT_VALID(glb);
+  auto back = MeshFile::load(glb);
+  ASSERT_TRUE(back);
+  auto mats = back->materials();
+  ASSERT_TRUE(mats);
+  EXPECT_EQ((*mats)[0].rgba, pixels_of(2, 2, 1));
 }
 
 }  // namespace

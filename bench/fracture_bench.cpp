@@ -50,7 +50,8 @@ const SolidMesh* mesh_named(int which) {
 }
 
 // A plane quad covering the box with 10% margin, through `point`, normal ~ `normal`.
-SolidMesh plane(const Box3& box, Vec3d point, Vec3d n, uint32_t quality, double amplitude) {
+SolidMesh plane(const Box3& box, Vec3d point, Vec3d n, uint32_t quality, double amplitude,
+                CutterCrop* crop = nullptr) {
   const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   for (double& c : n) c /= len;
   const Vec3d helper = std::fabs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
@@ -66,7 +67,7 @@ SolidMesh plane(const Box3& box, Vec3d point, Vec3d n, uint32_t quality, double 
   p.quality = quality;
   if (amplitude != 0)
     p.displacement = [amplitude](double s, double t) { return amplitude * std::sin(7 * s + 1) * std::cos(5 * t); };
-  return *make_plane_cutter(p, box);
+  return *make_plane_cutter(p, box, crop);
 }
 
 SolidMesh cylinder(const Box3& box, double radius_fraction) {
@@ -80,7 +81,8 @@ SolidMesh cylinder(const Box3& box, double radius_fraction) {
   return *make_cylinder_cutter(p);
 }
 
-std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut) {
+// `crops` (optional) receives one CutterCrop per cutter (planes and the volume; the cylinder has none).
+std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut, std::vector<CutterCrop>* crops = nullptr) {
   const Box3 box = bounds(mesh);
   const Vec3d c = box.center();
   const double d = box.diagonal();
@@ -89,10 +91,11 @@ std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut) {
     case 1: return {plane(box, {c[0], c[1] + 0.02 * d, c[2]}, {0.1, 1, 0.05}, 64, 0.02 * d)};
     case 2: return {cylinder(box, 0.087)};
     default: {
-      std::vector<SolidMesh> r = {plane(box, {c[0], c[1] + 0.03 * d, c[2]}, {0.1, 1, 0.05}, 64, 0.01 * d),
-                                  plane(box, {c[0] + 0.04 * d, c[1], c[2]}, {1, -0.1, 0.2}, 64, 0),
-                                  plane(box, {c[0], c[1], c[2] - 0.09 * d}, {0.1, 0.2, 1}, 64, 0),
-                                  plane(box, {c[0] - 0.12 * d, c[1], c[2]}, {1, 0.3, -0.1}, 64, 0.008 * d),
+      std::vector<CutterCrop> k(6);
+      std::vector<SolidMesh> r = {plane(box, {c[0], c[1] + 0.03 * d, c[2]}, {0.1, 1, 0.05}, 64, 0.01 * d, &k[0]),
+                                  plane(box, {c[0] + 0.04 * d, c[1], c[2]}, {1, -0.1, 0.2}, 64, 0, &k[1]),
+                                  plane(box, {c[0], c[1], c[2] - 0.09 * d}, {0.1, 0.2, 1}, 64, 0, &k[2]),
+                                  plane(box, {c[0] - 0.12 * d, c[1], c[2]}, {1, 0.3, -0.1}, 64, 0.008 * d, &k[3]),
                                   cylinder(box, 0.06)};
       VolumeCutterParams v;
       v.field = [](double x, double y, double z) {
@@ -101,7 +104,8 @@ std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut) {
       v.quality = 24;
       v.position = {c[0] - 0.2 * d, c[1] - 0.15 * d, c[2] + 0.15 * d};
       v.scale = 0.15 * d;
-      r.push_back(*make_volume_cutter(v));
+      r.push_back(*make_volume_cutter(v, &k[5]));
+      if (crops) *crops = std::move(k);
       return r;
     }
   }
@@ -132,8 +136,11 @@ void BM_Rebuild(benchmark::State& state) {
     return;
   }
   const int cut = static_cast<int>(state.range(1));
-  const auto cutters = cutters_for(*mesh, cut);
+  std::vector<CutterCrop> crops;
+  const auto cutters = cutters_for(*mesh, cut, &crops);
+  const bool cropped = state.range(4) != 0;  // the 6-cutter recipe's cutters cropped per piece
   FractureOptions options;
+  if (cropped) options.crops = crops;
   options.check_input = false;
   options.cutters_from_builders = true;
   options.threads = static_cast<uint32_t>(state.range(2));
@@ -168,7 +175,7 @@ void BM_Rebuild(benchmark::State& state) {
   state.counters["cutter_tris"] = static_cast<double>(cutter_triangles);
   state.SetLabel(std::string(state.range(0) == 0 ? "sphere172k/" : "spot/") + kCutNames[cut] +
                  (state.range(2) == 1 ? "/1thread" : "/all_threads") + (safe ? "" : "/no_snap_no_repair") +
-                 (cut == 3 ? " (raw = first cut only)" : ""));
+                 (cut == 3 ? std::string(cropped ? "/cropped" : "/uncropped") + " (raw = first cut only)" : ""));
 }
 
 // The parts of a rebuild, for the sphere and the flat plane: cgal.split() alone and the checks.
@@ -266,9 +273,12 @@ void BM_RecipeRebuild(benchmark::State& state) {
 // convert the fragments. raw_ms: bare CGAL corefinement of the mesh with the first of the cutters
 // decode_cutters() rebuilds from the same mesh. The *_ms counters: the phases of the best run.
 void BM_DecodeAndRebuild(benchmark::State& state) {
-  static const char* kExamples[] = {"sphere_cylinder", "vase_three_pieces", "bulb_8_fragments",
-                                    "rock_volume"};
+  static const char* kExamples[] = {"sphere_cylinder", "vase_three_pieces", "bulb_8_fragments", "rock_volume",
+                                    "bulb_2_fragments", "bulb_4_fragments", "cube_crack_cellular", "cube_crack_flat",
+                                    "cube_crack_noise", "log_split", "sphere_plane", "sphere_plane_noise"};
   const std::string name = kExamples[state.range(0)];
+  const auto threads = static_cast<uint32_t>(state.range(1));
+  const bool cropped = state.range(2) != 0;
   const std::string dir = MESHBITS_DATA_DIR;
   auto recipe = read_recipe_json(dir + "/recipes/" + name + ".json");
   Mesh mesh;
@@ -288,12 +298,16 @@ void BM_DecodeAndRebuild(benchmark::State& state) {
     return;
   }
   const double raw = raw_ms(solid_from_mesh(mesh), cutters->solids);
+  const std::vector<CutterCrop> none(cutters->solids.size());  // empty: each cutter used whole
+  DecodeFractureOptions options;
+  options.fracture.threads = threads;
+  if (!cropped) options.fracture.crops = none;
   double best = 1e300;
   FractureTimings phases;
   size_t fragments = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    auto d = decode_fracture(mesh.positions, mesh.triangles, cgal);
+    auto d = decode_fracture(mesh.positions, mesh.triangles, cgal, options);
     const double ms_one = ms_since(t0);
     if (!d) {
       state.SkipWithError(d.error().message.c_str());
@@ -314,19 +328,24 @@ void BM_DecodeAndRebuild(benchmark::State& state) {
   state.counters["check_ms"] = phases.check_mesh;
   state.counters["cutters_ms"] = phases.cutters;
   state.counters["fracture_ms"] = phases.fracture;
-  state.SetLabel(
-      name +
-      " (decode_fracture: decode + check + cutters + fracture + convert; raw = first cut only)");
+  state.counters["convert_ms"] = phases.convert;
+  state.SetLabel(name + "/" + std::to_string(threads) + "thread" + (cropped ? "" : "/uncropped") +
+                 " (decode_fracture: decode + check + cutters + fracture + convert; raw = first cut only)");
 }
 
 BENCHMARK(BM_RecipeRebuild)->ArgsProduct({{0, 1}, {0, 1}, {4, 64}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
-BENCHMARK(BM_DecodeAndRebuild)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+// Every example recipe on 1 and 2 threads with cropped cutters (the default), and the four
+// recipes of the table with FractureOptions::crops off (the volume is still built over
+// the mesh box only, the closedness re-check still skipped), all in the same run.
+BENCHMARK(BM_DecodeAndRebuild)
+    ->ArgsProduct({benchmark::CreateDenseRange(0, 11, 1), {1, 2}, {1}})
+    ->ArgsProduct({{0, 1, 2, 3}, {2}, {0}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
 BENCHMARK(BM_Rebuild)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1, 0}, {1, 0}})
-    ->Args({0, 3, 1, 1})
-    ->Args({0, 3, 0, 1})
-    ->Args({1, 3, 1, 1})
-    ->Args({1, 3, 0, 1})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {1, 0}, {1, 0}, {0}})
+    ->ArgsProduct({{0, 1}, {3}, {1, 2}, {1}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

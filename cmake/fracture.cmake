@@ -27,6 +27,7 @@ meshbits_add_library(fracture
   src/fracture/marching_cubes.cpp
   src/fracture/solid_check.cpp
   src/fracture/fragments.cpp
+  src/fracture/fracture_job.cpp
   src/fracture/fracture_surface.cpp
   src/fracture/prepare_mesh.cpp
   src/fracture/repair_solid.cpp
@@ -77,6 +78,9 @@ if(MESHBITS_BUILD_TESTS)
     meshbits_add_test(fracture_test SOURCES tests/fracture/fracture_test.cpp LIBS meshbits_boolean_cgal)
     # The use-case API (encode_fracture.hpp) on generated meshes, with the CGAL engine.
     meshbits_add_test(encode_fracture_test SOURCES tests/fracture/encode_fracture_test.cpp
+      LIBS meshbits_boolean_cgal)
+    # Cutters cropped per piece (same fragments as uncropped) and the job API (cancel, poll, stream).
+    meshbits_add_test(fracture_job_test SOURCES tests/fracture/fracture_job_test.cpp
       LIBS meshbits_boolean_cgal)
     if(MESHBITS_WITH_IO)
       # Recipe -> record in the mesh -> recipe -> cutters -> fragments, in the library.

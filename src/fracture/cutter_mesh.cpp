@@ -1,8 +1,11 @@
 // Cutter solids: plane slabs, capped cylinders, marching-cubes volumes (see meshbits/fracture/cutter.hpp).
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
@@ -46,9 +49,131 @@ Error too_many(const char* what, uint64_t triangles, uint64_t max, const char* d
                  detail + ", more than the allowed " + std::to_string(max) + " triangles");
 }
 
+// Point (i, j) of the bilinear patch over corners c with q cells per side (undisplaced).
+Vec3d bilinear_point(const std::array<Vec3d, 4>& c, uint32_t q, uint32_t i, uint32_t j) {
+  const double s = double(i) / q, t = double(j) / q;
+  Vec3d p{};
+  for (int a = 0; a < 3; ++a)
+    p[a] = (1 - s) * (1 - t) * c[0][a] + s * (1 - t) * c[1][a] + s * t * c[2][a] + (1 - s) * t * c[3][a];
+  return p;
+}
+
+// Back cap point below patch point b: b projected on the plane through c0 normal to n, moved by
+// cap_height along n.
+Vec3d cap_point_below(const Vec3d& b, const Vec3d& c0, const Vec3d& n, double cap_height) {
+  return add(sub(b, mul(n, dot(n, sub(b, c0)))), mul(n, cap_height));
+}
+
+// Wall vertex r of `rows` between a sheet border vertex and the cap vertex below it.
+Vec3d wall_point(const Vec3d& top, const Vec3d& bottom, uint32_t r, uint32_t rows) {
+  return add(top, mul(sub(bottom, top), double(r) / rows));
+}
+
+// What a convex slab's crop needs: the full slab's sheet vertices, cap plane and wall rows.
+struct PlaneSlab {
+  std::array<Vec3d, 4> c{};
+  uint32_t q = 0;
+  Vec3d n{};
+  double cap_height = 0;
+  uint32_t rows = 1;
+  std::vector<double> sheet;  // (q + 1)^2 sheet vertices, row j = v, as in the full slab
+  Vec3d e1{}, e2{};           // frame of the plane (footprints are compared in it)
+  std::vector<double> foot;   // per grid point: (e1, e2) coordinates of the undisplaced patch
+
+  Vec3d sheet_vertex(uint32_t i, uint32_t j) const {
+    const double* p = &sheet[3 * (size_t{j} * (q + 1) + i)];
+    return {p[0], p[1], p[2]};
+  }
+
+  // The sub-slab over cells [i0, i1) x [j0, j1) (vertex indices i0..i1, j0..j1): sheet, walls of
+  // `rows` rows, back cap fan. The same construction as make_plane_cutter()'s (a height field over
+  // a convex domain: the sub-quadrilateral of a convex bilinear patch is convex).
+  SolidMesh build(uint32_t i0, uint32_t j0, uint32_t i1, uint32_t j1) const {
+    SolidMesh m;
+    const uint32_t w = i1 - i0 + 1;
+    for (uint32_t j = j0; j <= j1; ++j)
+      for (uint32_t i = i0; i <= i1; ++i) push_vertex(m, sheet_vertex(i, j));
+    auto local = [&](uint32_t i, uint32_t j) { return (j - j0) * w + (i - i0); };
+    for (uint32_t j = j0; j < j1; ++j)
+      for (uint32_t i = i0; i < i1; ++i) {
+        push_triangle(m, local(i, j), local(i + 1, j), local(i + 1, j + 1));
+        push_triangle(m, local(i, j), local(i + 1, j + 1), local(i, j + 1));
+      }
+    std::vector<std::pair<uint32_t, uint32_t>> border;
+    for (uint32_t i = i0; i < i1; ++i) border.emplace_back(i, j0);
+    for (uint32_t j = j0; j < j1; ++j) border.emplace_back(i1, j);
+    for (uint32_t i = i1; i > i0; --i) border.emplace_back(i, j1);
+    for (uint32_t j = j1; j > j0; --j) border.emplace_back(i0, j);
+    std::vector<uint32_t> cap_border(border.size());
+    for (size_t k = 0; k < border.size(); ++k)
+      cap_border[k] =
+          push_vertex(m, cap_point_below(bilinear_point(c, q, border[k].first, border[k].second), c[0], n, cap_height));
+    Vec3d b{};  // centre of the sub-quadrilateral's corners: inside it (convex)
+    const Vec3d b00 = bilinear_point(c, q, i0, j0), b10 = bilinear_point(c, q, i1, j0);
+    const Vec3d b11 = bilinear_point(c, q, i1, j1), b01 = bilinear_point(c, q, i0, j1);
+    for (int ax = 0; ax < 3; ++ax) b[ax] = (b00[ax] + b10[ax] + b11[ax] + b01[ax]) / 4;
+    const uint32_t centre = push_vertex(m, cap_point_below(b, c[0], n, cap_height));
+    for (size_t k = 0; k < border.size(); ++k) push_triangle(m, cap_border[(k + 1) % border.size()], cap_border[k], centre);
+    std::vector<uint32_t> column(border.size() * (rows + 1));
+    for (size_t k = 0; k < border.size(); ++k) {
+      const auto [i, j] = border[k];
+      const Vec3d top = sheet_vertex(i, j), bottom = m.vertex(cap_border[k]);
+      column[k * (rows + 1)] = local(i, j);
+      for (uint32_t r = 1; r < rows; ++r) column[k * (rows + 1) + r] = push_vertex(m, wall_point(top, bottom, r, rows));
+      column[k * (rows + 1) + rows] = cap_border[k];
+    }
+    for (size_t k = 0; k < border.size(); ++k) {
+      const size_t k1 = (k + 1) % border.size();
+      for (uint32_t r = 0; r < rows; ++r) {
+        const uint32_t a = column[k * (rows + 1) + r], bb = column[k1 * (rows + 1) + r];
+        const uint32_t cc = column[k1 * (rows + 1) + r + 1], d = column[k * (rows + 1) + r + 1];
+        push_triangle(m, bb, a, d);
+        push_triangle(m, bb, d, cc);
+      }
+    }
+    return m;
+  }
+
+  std::optional<SolidMesh> crop(const Box3& box) const {
+    if (box.empty()) return SolidMesh{};
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int k = 0; k < 8; ++k) {
+      const Vec3d p{(k & 1 ? box.max : box.min)[0], (k & 2 ? box.max : box.min)[1], (k & 4 ? box.max : box.min)[2]};
+      const double uv[2] = {dot(e1, p), dot(e2, p)};
+      for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], uv[a]), hi[a] = std::max(hi[a], uv[a]);
+    }
+    // Rounding slack of the projections (the cell margin below covers the crop's own walls).
+    const double slack = 1e-9 * (box.diagonal() + norm(c[0]) + norm(c[2]));
+    for (int a = 0; a < 2; ++a) lo[a] -= slack, hi[a] += slack;
+    const uint32_t side = q + 1;
+    uint32_t ci0 = q, cj0 = q, ci1 = 0, cj1 = 0;  // selected cells, inclusive
+    bool any = false;
+    for (uint32_t j = 0; j < q; ++j)
+      for (uint32_t i = 0; i < q; ++i) {
+        double clo[2] = {INFINITY, INFINITY}, chi[2] = {-INFINITY, -INFINITY};
+        for (uint32_t v : {j * side + i, j * side + i + 1, (j + 1) * side + i, (j + 1) * side + i + 1})
+          for (int a = 0; a < 2; ++a) clo[a] = std::min(clo[a], foot[2 * v + a]), chi[a] = std::max(chi[a], foot[2 * v + a]);
+        if (chi[0] < lo[0] || hi[0] < clo[0] || chi[1] < lo[1] || hi[1] < clo[1]) continue;
+        any = true;
+        ci0 = std::min(ci0, i), ci1 = std::max(ci1, i), cj0 = std::min(cj0, j), cj1 = std::max(cj1, j);
+      }
+    if (!any) return SolidMesh{};  // the box's footprint misses the slab's: the slab cannot meet it
+    // One more cell around, so the crop's own walls stay a cell away from the box's footprint.
+    const uint32_t i0 = ci0 > 0 ? ci0 - 1 : 0, j0 = cj0 > 0 ? cj0 - 1 : 0;
+    const uint32_t i1 = std::min(q, ci1 + 2), j1 = std::min(q, cj1 + 2);
+    if (i0 == 0 && j0 == 0 && i1 == q && j1 == q) return std::nullopt;
+    SolidMesh m = build(i0, j0, i1, j1);
+    if (flipped)
+      for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
+    return m;
+  }
+  bool flipped = false;  // finish() reversed the full slab (mirrored corners): reverse crops too
+};
+
 }  // namespace
 
-Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds) {
+Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds, CutterCrop* crop) {
+  if (crop) *crop = CutterCrop{};
   const uint32_t q = plane.quality;
   if (q < 1 || q > 4096) return invalid("plane cutter: quality " + std::to_string(q) + " is outside [1, 4096]");
   if (mesh_bounds.empty() || !finite(mesh_bounds.min) || !finite(mesh_bounds.max))
@@ -65,13 +190,7 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
     return too_many("plane cutter", sheet_triangles, plane.max_triangles, " in its sheet");
 
   const uint32_t side = q + 1;
-  auto bilinear = [&](uint32_t i, uint32_t j) {
-    const double s = double(i) / q, t = double(j) / q;
-    Vec3d p{};
-    for (int a = 0; a < 3; ++a)
-      p[a] = (1 - s) * (1 - t) * c[0][a] + s * (1 - t) * c[1][a] + s * t * c[2][a] + (1 - s) * t * c[3][a];
-    return p;
-  };
+  auto bilinear = [&](uint32_t i, uint32_t j) { return bilinear_point(c, q, i, j); };
 
   SolidMesh m;
   // Sheet: vertex (i, j) is number j * side + i.
@@ -108,10 +227,7 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
         "checking that needs a boolean engine (PlaneCutterParams::engine); make the quadrilateral "
         "convex");
   auto sheet = [&](uint32_t i, uint32_t j) { return j * side + i; };
-  auto cap_point = [&](uint32_t i, uint32_t j) {
-    const Vec3d b = bilinear(i, j);
-    return add(sub(b, mul(n, dot(n, sub(b, c[0])))), mul(n, cap_height));
-  };
+  auto cap_point = [&](uint32_t i, uint32_t j) { return cap_point_below(bilinear(i, j), c[0], n, cap_height); };
   for (uint32_t j = 0; j < q; ++j)
     for (uint32_t i = 0; i < q; ++i) {
       push_triangle(m, sheet(i, j), sheet(i + 1, j), sheet(i + 1, j + 1));
@@ -173,8 +289,7 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
     const auto [i, j] = border[k];
     const Vec3d top = m.vertex(sheet(i, j)), bottom = m.vertex(cap_border[k]);
     column[k * (rows + 1)] = sheet(i, j);
-    for (uint32_t r = 1; r < rows; ++r)
-      column[k * (rows + 1) + r] = push_vertex(m, add(top, mul(sub(bottom, top), double(r) / rows)));
+    for (uint32_t r = 1; r < rows; ++r) column[k * (rows + 1) + r] = push_vertex(m, wall_point(top, bottom, r, rows));
     column[k * (rows + 1) + rows] = cap_border[k];
   }
   for (size_t k = 0; k < border.size(); ++k) {
@@ -193,7 +308,31 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
       return Error{Status::kInvalidArgument, ok.error().message + " (the quadrilateral is not convex)"};
     return solid;
   }
-  return finish(std::move(m), "plane cutter");
+  std::shared_ptr<PlaneSlab> slab;
+  if (crop) {
+    slab = std::make_shared<PlaneSlab>();
+    slab->c = c;
+    slab->q = q;
+    slab->n = n;
+    slab->cap_height = cap_height;
+    slab->rows = rows;
+    slab->sheet.assign(m.positions.begin(), m.positions.begin() + 3 * std::ptrdiff_t{side} * side);
+    const Vec3d helper = std::fabs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+    slab->e1 = cross(n, helper);
+    slab->e1 = mul(slab->e1, 1 / norm(slab->e1));
+    slab->e2 = cross(n, slab->e1);
+    slab->foot.resize(2 * size_t{side} * side);
+    for (uint32_t j = 0; j <= q; ++j)
+      for (uint32_t i = 0; i <= q; ++i) {
+        const Vec3d b = bilinear(i, j);
+        slab->foot[2 * (size_t{j} * side + i)] = dot(slab->e1, b);
+        slab->foot[2 * (size_t{j} * side + i) + 1] = dot(slab->e2, b);
+      }
+    slab->flipped = signed_volume(m) < 0;
+  }
+  Result<SolidMesh> full = finish(std::move(m), "plane cutter");
+  if (crop) *crop = full ? CutterCrop([slab](const Box3& box) { return slab->crop(box); }) : CutterCrop{};
+  return full;
 }
 
 Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl) {
@@ -284,25 +423,146 @@ Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl) {
   return finish(std::move(m), "cylinder cutter");
 }
 
-Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol) {
+namespace {
+
+// R = Rz * Ry * Rx, row-major (VolumeCutterParams::euler, radians).
+void rotation(const Vec3d& euler, double R[3][3]) {
+  const double cx = std::cos(euler[0]), sx = std::sin(euler[0]);
+  const double cy = std::cos(euler[1]), sy = std::sin(euler[1]);
+  const double cz = std::cos(euler[2]), sz = std::sin(euler[2]);
+  const double r[3][3] = {{cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx},
+                          {sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx},
+                          {-sy, cy * sx, cy * cx}};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) R[a][b] = r[a][b];
+}
+
+VolumeSampleRange sample_range(const double R[3][3], const Vec3d& position, double scale, const ScalarGrid& grid,
+                               const Box3& box) {
+  VolumeSampleRange out;
+  if (box.empty()) {
+    out.empty = true;
+    return out;
+  }
+  // The box in sample units (R is orthonormal: grid point = R^T (p - position) / scale).
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int k = 0; k < 8; ++k) {
+    const Vec3d p{(k & 1 ? box.max : box.min)[0], (k & 2 ? box.max : box.min)[1], (k & 4 ? box.max : box.min)[2]};
+    const Vec3d d = sub(p, position);
+    for (int a = 0; a < 3; ++a) {
+      const double g = (R[0][a] * d[0] + R[1][a] * d[1] + R[2][a] * d[2]) / scale;
+      const double s = (g - grid.origin[a]) / grid.spacing;
+      lo[a] = std::min(lo[a], s), hi[a] = std::max(hi[a], s);
+    }
+  }
+  const int64_t n = grid.nx;  // nx = ny = nz
+  out.all = true;
+  for (int a = 0; a < 3; ++a) {
+    if (!(hi[a] >= -1.5) || !(lo[a] <= static_cast<double>(n) + 0.5)) {  // beyond the padding
+      out.empty = true;
+      out.all = false;
+      return out;
+    }
+    // Cells meeting the box have their corners in [floor(lo), floor(hi) + 1]; one more sample
+    // each side keeps every cell over the box, and its neighbours, unchanged.
+    const int64_t first = std::max<int64_t>(0, static_cast<int64_t>(std::floor(std::max(lo[a], -2.0))) - 1);
+    const int64_t last =
+        std::min<int64_t>(n - 1, static_cast<int64_t>(std::floor(std::min(hi[a], static_cast<double>(n) + 1))) + 2);
+    out.first[a] = static_cast<uint32_t>(first);
+    out.last[a] = static_cast<uint32_t>(last);
+    out.all &= first == 0 && last == n - 1;
+  }
+  return out;
+}
+
+// A volume cutter's grid and placement, for crops.
+struct VolumeGrid {
+  ScalarGrid grid;
+  double threshold = 0;
+  Vec3d position{};
+  double scale = 1;
+  double R[3][3] = {};
+
+  // Marching cubes, then the placement (p_mesh = position + scale * R * p).
+  SolidMesh surface(const ScalarGrid& g) const {
+    SolidMesh m = marching_cubes(g, threshold);
+    for (size_t v = 0; v < m.vertex_count(); ++v) {
+      const Vec3d p = m.vertex(v);
+      for (int r = 0; r < 3; ++r)
+        m.positions[3 * v + r] = position[r] + scale * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]);
+    }
+    return m;
+  }
+
+  std::optional<SolidMesh> crop(const Box3& box) const {
+    const VolumeSampleRange range = sample_range(R, position, scale, grid, box);
+    if (range.empty) return SolidMesh{};
+    if (range.all) return std::nullopt;
+    const int64_t n = grid.nx;
+    ScalarGrid g = grid;
+    bool inside = false;
+    for (int64_t k = 0; k < n; ++k)
+      for (int64_t j = 0; j < n; ++j)
+        for (int64_t i = 0; i < n; ++i) {
+          double& v = g.values[static_cast<size_t>((k * n + j) * n + i)];
+          if (!range.contains(static_cast<uint32_t>(i), static_cast<uint32_t>(j), static_cast<uint32_t>(k)))
+            v = std::numeric_limits<double>::quiet_NaN();
+          else
+            inside |= v > threshold;
+        }
+    if (!inside) return SolidMesh{};  // no part of the region near the box
+    SolidMesh m = surface(g);
+    if (signed_volume(m) < 0)  // as finish(): the placement may mirror
+      for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
+    return m;
+  }
+};
+
+}  // namespace
+
+VolumeSampleRange volume_sample_range(const VolumeCutterParams& vol, const Box3& box) {
+  ScalarGrid grid;
+  grid.nx = grid.ny = grid.nz = vol.quality;
+  grid.origin = {-1, -1, -1};
+  grid.spacing = 2.0 / (vol.quality - 1);
+  double R[3][3];
+  rotation(vol.euler, R);
+  return sample_range(R, vol.position, vol.scale, grid, box);
+}
+
+Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol, CutterCrop* crop) {
+  if (crop) *crop = CutterCrop{};
   const uint32_t q = vol.quality;
   if (q < 2 || q > 512) return invalid("volumetric cutter: quality " + std::to_string(q) + " is outside [2, 512]");
   if (!vol.field) return invalid("volumetric cutter: no field");
   if (!(vol.scale > 0) || !std::isfinite(vol.scale)) return invalid("volumetric cutter: scale must be finite and > 0");
   if (!finite(vol.position) || !finite(vol.euler) || !std::isfinite(vol.threshold))
     return invalid("volumetric cutter: position, rotation or threshold is not finite");
-  ScalarGrid grid;
+  auto plan = std::make_shared<VolumeGrid>();
+  ScalarGrid& grid = plan->grid;
   grid.nx = grid.ny = grid.nz = q;
   grid.origin = {-1, -1, -1};
   grid.spacing = 2.0 / (q - 1);
   grid.values.resize(size_t{q} * q * q);
+  plan->threshold = vol.threshold;
+  plan->position = vol.position;
+  plan->scale = vol.scale;
+  rotation(vol.euler, plan->R);
+  VolumeSampleRange range;
+  range.all = true;
+  if (!vol.region.empty()) range = sample_range(plan->R, plan->position, plan->scale, grid, vol.region);
   size_t inside = 0;
   for (uint32_t k = 0; k < q; ++k)
     for (uint32_t j = 0; j < q; ++j)
       for (uint32_t i = 0; i < q; ++i) {
+        double& value = grid.values[(size_t{k} * q + j) * q + i];
+        if (!range.all && !range.contains(i, j, k)) {
+          value = std::numeric_limits<double>::quiet_NaN();  // outside the region: not evaluated
+          continue;
+        }
         const double v = vol.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k);
         if (!std::isfinite(v)) return invalid("volumetric cutter: the field is not finite at a grid sample");
-        grid.values[(size_t{k} * q + j) * q + i] = v;
+        value = v;
         inside += v > vol.threshold;
       }
   if (inside == 0)
@@ -312,20 +572,9 @@ Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol) {
     if (count > vol.max_triangles)
       return too_many("volumetric cutter", count, vol.max_triangles, " in its surface");
   }
-  SolidMesh m = marching_cubes(grid, vol.threshold);
-  const double cx = std::cos(vol.euler[0]), sx = std::sin(vol.euler[0]);
-  const double cy = std::cos(vol.euler[1]), sy = std::sin(vol.euler[1]);
-  const double cz = std::cos(vol.euler[2]), sz = std::sin(vol.euler[2]);
-  // R = Rz * Ry * Rx, row-major.
-  const double R[3][3] = {{cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx},
-                          {sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx},
-                          {-sy, cy * sx, cy * cx}};
-  for (size_t v = 0; v < m.vertex_count(); ++v) {
-    const Vec3d p = m.vertex(v);
-    for (int r = 0; r < 3; ++r)
-      m.positions[3 * v + r] = vol.position[r] + vol.scale * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]);
-  }
-  return finish(std::move(m), "volumetric cutter");
+  Result<SolidMesh> full = finish(plan->surface(grid), "volumetric cutter");
+  if (crop && full) *crop = [plan](const Box3& box) { return plan->crop(box); };
+  return full;
 }
 
 }  // namespace meshbits

@@ -24,6 +24,14 @@ RecipeCutterOptions with_engine(RecipeCutterOptions options, const BooleanEngine
   return options;
 }
 
+// decode_fracture()'s cutters: no closedness re-check (the builders guarantee it; encode checked
+// the same cutters), unless full_check asks for the whole check.
+RecipeCutterOptions decode_cutter_options(RecipeCutterOptions options, const BooleanEngine& engine) {
+  options = with_engine(std::move(options), engine);
+  options.check_closed = false;
+  return options;
+}
+
 // Records the failing step (when the caller asked) and returns the error as a Result<T>.
 class Failing {
  public:
@@ -329,7 +337,7 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
 
   t0 = Clock::now();
   Result<RecipeCutters> cutters =
-      make_recipe_cutters(out.recipe, solid, with_engine(options.cutters, engine));
+      make_recipe_cutters(out.recipe, solid, decode_cutter_options(options.cutters, engine));
   if (!cutters) return failing(FractureStep::kCutters, cutters.error());
   out.cutter_triangles = cutters->triangle_count();
   out.ms.cutters = ms_since(t0);
@@ -352,9 +360,11 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
           subset.solids.push_back(cutters->solids[j]);
           subset.elements.push_back(cutters->elements[j]);
           subset.cells.push_back(cutters->cells[j]);
+          subset.crops.push_back(j < cutters->crops.size() ? cutters->crops[j] : CutterCrop{});
         }
       use = &subset;
     }
+    if (fo.progress) fo.progress->first_index = fragments.size();  // the job API's indices
     Result<std::vector<SolidMesh>> pieces =
         part.solid ? fracture_with_recipe_cutters(part.mesh, *use, engine, fo)
                    : fracture_surface(part.mesh, use->solids, engine, fo);

@@ -53,14 +53,14 @@ uint32_t plane_refinement(const PlaneCutter& plane, double target_cell, uint32_t
 
 Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, const Box3& mesh_box,
                               uint32_t refine, uint64_t max_triangles,
-                              const BooleanEngine* engine) {
+                              const BooleanEngine* engine, CutterCrop* crop) {
   PlaneCutterParams p;
   p.max_triangles = max_triangles;
   p.engine = engine;
   for (size_t k = 0; k < 4; ++k) p.corners[k] = to_double(plane.corners[k]);
   const uint32_t q = plane.quality;
   p.quality = q * refine;
-  if (plane.noise < 0) return make_plane_cutter(p, mesh_box);
+  if (plane.noise < 0) return make_plane_cutter(p, mesh_box, crop);
   // The noise at the recipe's (q + 1)^2 grid points, rows in parallel (pure evaluation: the same
   // values as a sequential loop). Sample parameters are computed as the builder computes its own
   // (-1 + 2i/q in double), then passed to the float evaluator.
@@ -91,7 +91,7 @@ Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, co
     if (a >= b) return (1 - a) * d00 + (a - b) * d10 + b * d11;
     return (1 - b) * d00 + (b - a) * d01 + a * d11;
   };
-  return make_plane_cutter(p, mesh_box);
+  return make_plane_cutter(p, mesh_box, crop);  // the crop keeps the sheet, not `samples`
 }
 
 Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl) {
@@ -110,10 +110,25 @@ Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl
   return make_cylinder_cutter(p);
 }
 
+// With a non-empty `region` (the mesh's box), only the samples volume_sample_range() keeps for it
+// are evaluated (a rock carved out of a cube's corner needs a fraction of its grid): the cutter
+// is then its crop to the region, which cuts a mesh inside it exactly as the whole one does.
 Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
-                               uint64_t max_triangles) {
+                               uint64_t max_triangles, CutterCrop* crop, const Box3& region) {
   const uint32_t q = vol.quality;
   const double spacing = 2.0 / (q - 1);
+  constexpr double kRadians = std::numbers::pi / 180.0;  // the recipe's rotations are degrees
+  VolumeCutterParams p;
+  p.max_triangles = max_triangles;
+  p.quality = q;
+  p.threshold = vol.threshold;
+  p.position = to_double(vol.position);
+  p.scale = vol.scale;
+  p.euler = {vol.rotation[0] * kRadians, vol.rotation[1] * kRadians, vol.rotation[2] * kRadians};
+  p.region = region;
+  VolumeSampleRange range;
+  range.all = true;
+  if (!region.empty()) range = volume_sample_range(p, region);
   // Sample the field on the builder's grid (-1 + spacing * i, x fastest) in parallel first; the
   // builder then reads the table (it calls the field once per sample, in order).
   std::vector<double> values(size_t{q} * q * q);
@@ -122,6 +137,7 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
     for (uint32_t j = 0; j < q; ++j) {
       const float y = static_cast<float>(-1 + spacing * j);
       for (uint32_t i = 0; i < q; ++i) {
+        if (!range.all && !range.contains(i, j, static_cast<uint32_t>(k))) continue;  // not needed
         const float x = static_cast<float>(-1 + spacing * i);
         values[(k * q + j) * q + i] = double{volume_density(recipe, vol, x, y, z)};
       }
@@ -131,21 +147,18 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
     tbb::parallel_for(size_t{0}, size_t{q}, slab);
   else
     for (size_t k = 0; k < q; ++k) slab(k);
-  VolumeCutterParams p;
-  p.max_triangles = max_triangles;
-  p.quality = q;
-  p.threshold = vol.threshold;
-  p.position = to_double(vol.position);
-  p.scale = vol.scale;
-  constexpr double kRadians = std::numbers::pi / 180.0;  // the recipe's rotations are degrees
-  p.euler = {vol.rotation[0] * kRadians, vol.rotation[1] * kRadians, vol.rotation[2] * kRadians};
   p.field = [&values, q, spacing](double x, double y, double z) {
     auto index = [&](double c) {
       return std::min<size_t>(q - 1, static_cast<size_t>(std::max(0L, std::lround((c + 1) / spacing))));
     };
     return values[(index(z) * q + index(y)) * q + index(x)];
   };
-  return make_volume_cutter(p);
+  Result<SolidMesh> solid = make_volume_cutter(p, crop);  // the crop keeps its own copy of the samples
+  // Nothing of the volume over the region: build it whole, for make_recipe_cutters()' own
+  // messages (the cutter is empty, or lies outside the mesh's box).
+  if (!region.empty() && (!solid || !bounds(*solid).overlaps(region)))
+    return build_volume(recipe, vol, max_triangles, crop, Box3{});
+  return solid;
 }
 
 std::string box_text(const Box3& b) {
@@ -232,6 +245,7 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
       " counts the triangles of all cutters of a recipe; lower the quality)";
   auto left = [&]() { return kMaxRecipeTriangles - built; };
   RecipeCutters out;
+  CutterCrop crop;  // of the cutter being added
   auto add = [&](std::string element, Result<SolidMesh> solid, uint32_t cells) -> Result<void> {
     if (!solid) {
       Error e = prefixed(element, solid.error());
@@ -239,8 +253,9 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
       return e;
     }
     built += solid->triangle_count();
-    const Result<void> ok = options.full_check ? check_solid(*solid, *options.engine, element)
-                                               : check_closed(*solid, element);
+    const Result<void> ok = options.full_check     ? check_solid(*solid, *options.engine, element)
+                            : options.check_closed ? check_closed(*solid, element)
+                                                   : Result<void>{};
     if (!ok) return ok.error();
     const Box3 cb = bounds(*solid);
     if (!cb.overlaps(box))
@@ -250,13 +265,15 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
     out.solids.push_back(std::move(*solid));
     out.elements.push_back(std::move(element));
     out.cells.push_back(cells);
+    out.crops.push_back(std::move(crop));
+    crop = {};
     return {};
   };
   for (size_t i = 0; i < recipe.planes.size(); ++i) {
     const PlaneCutter& p = recipe.planes[i];
     const uint32_t f = plane_refinement(p, target, options.tessellation.max_plane_cells);
     if (auto r = add(element_name("planes", i),
-                     build_plane(recipe, p, box, f, std::max<uint64_t>(left(), 1), options.engine),
+                     build_plane(recipe, p, box, f, std::max<uint64_t>(left(), 1), options.engine, &crop),
                      p.quality * f);
         !r)
       return r.error();
@@ -273,7 +290,7 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
   for (size_t i = 0; i < recipe.volumes.size(); ++i) {
     const VolumeCutter& v = recipe.volumes[i];
     if (auto r = add(element_name("volumes", i),
-                     build_volume(recipe, v, std::max<uint64_t>(left(), 1)), v.quality);
+                     build_volume(recipe, v, std::max<uint64_t>(left(), 1), &crop, box), v.quality);
         !r)
       return r.error();
   }
@@ -286,6 +303,7 @@ Result<std::vector<SolidMesh>> fracture_with_recipe_cutters(const SolidMesh& mes
                                                             const FractureOptions& options) {
   FractureOptions o = options;
   o.check_cutters = false;  // make_recipe_cutters() checked every one
+  if (o.crops.empty()) o.crops = cutters.crops;
   Result<std::vector<SolidMesh>> r = fracture(mesh, cutters.solids, engine, o);
   if (!r) return name_cutter(r.error(), cutters);
   return r;

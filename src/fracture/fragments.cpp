@@ -35,12 +35,22 @@ struct Fracturer {
     return false;
   }
 
+  bool cancelled() const { return options.progress && options.progress->cancel.load(std::memory_order_relaxed); }
+
   // Applies cutters [first, end) to `piece`; appends the resulting fragments to `out`.
   Result<void> run(SolidMesh piece, size_t first, std::vector<SolidMesh>& out) const {
     Box3 box = bounds(piece);
     for (size_t j = first; j < cutters.size(); ++j) {
       if (!box.overlaps(cutter_boxes[j]) || !surface_may_touch(j, box)) continue;
-      auto parts = engine.split(piece, cutters[j]);
+      if (cancelled()) return Error{Status::kCancelled, "cancelled"};
+      // The cutter cropped to the piece's box: the same cut, a smaller boolean (CutterCrop).
+      std::optional<SolidMesh> cropped;
+      if (j < options.crops.size() && options.crops[j]) {
+        cropped = options.crops[j](box);
+        if (cropped && cropped->triangle_count() == 0) continue;  // its surface misses the piece
+      }
+      auto parts = engine.split(piece, cropped ? *cropped : cutters[j]);
+      if (options.progress) options.progress->splits.fetch_add(1, std::memory_order_relaxed);
       if (!parts) return Error{parts.error().status, "cutter " + std::to_string(j) + ": " + parts.error().message};
       std::vector<SolidMesh> pieces;
       for (SolidMesh* part : {&parts->inside, &parts->outside}) {
@@ -58,6 +68,7 @@ struct Fracturer {
       return run_all(std::move(pieces), j + 1, out);
     }
     out.push_back(std::move(piece));
+    if (options.progress) options.progress->pieces.fetch_add(1, std::memory_order_relaxed);
     return {};
   }
 
@@ -78,6 +89,8 @@ struct Fracturer {
     else
       for (size_t i = 0; i < pieces.size(); ++i) one(i);
     for (size_t i = 0; i < pieces.size(); ++i)  // the first failing piece in order: deterministic
+      if (errors[i] && errors[i]->status != Status::kCancelled) return *errors[i];
+    for (size_t i = 0; i < pieces.size(); ++i)
       if (errors[i]) return *errors[i];
     for (auto& r : results)
       for (SolidMesh& f : r) out.push_back(std::move(f));
@@ -186,9 +199,14 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
     go();
   }
   if (!r) return r.error();
+  if (options.progress) options.progress->total.store(options.progress->first_index.load() + out.size());
   // Per-fragment finishing, in parallel when large; errors reported for the first fragment in order.
   std::vector<std::optional<Error>> errors(out.size());
   auto finish = [&](size_t i) {
+    if (f.cancelled()) {
+      errors[i] = Error{Status::kCancelled, "cancelled"};
+      return;
+    }
     SolidMesh& piece = out[i];
     const std::string name = "fragment " + std::to_string(i);
     if (piece.interior.empty()) piece.interior.assign(piece.triangle_count(), 0);
@@ -204,7 +222,14 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
         !apply(repair_self_intersections(piece, engine, name, f.repair)))
       return;
     if (options.check_fragments)
-      if (auto ok = check_solid(piece, engine, name); !ok) errors[i] = ok.error();
+      if (auto ok = check_solid(piece, engine, name); !ok) {
+        errors[i] = ok.error();
+        return;
+      }
+    if (options.progress) {
+      options.progress->finished.fetch_add(1);
+      if (options.progress->on_fragment) options.progress->on_fragment(options.progress->first_index.load() + i, piece);
+    }
   };
   size_t triangles = 0;
   for (const SolidMesh& piece : out) triangles += piece.triangle_count();
@@ -220,6 +245,8 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
   } else {
     finish_all();
   }
+  for (auto& e : errors)  // a real error first, then a cancellation
+    if (e && e->status != Status::kCancelled) return *e;
   for (auto& e : errors)
     if (e) return *e;
   return out;

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 
 #include "meshbits/core/status.hpp"
 #include "meshbits/fracture/solid_mesh.hpp"
@@ -23,6 +24,17 @@
 namespace meshbits {
 
 class BooleanEngine;  // boolean.hpp
+
+// A cutter cropped to a box (fracture() asks one per split, with the box of the piece it cuts):
+// given a box B, a closed, outward-oriented, self-intersection-free solid whose triangles that
+// meet B are exactly (bit for bit, same winding) the full cutter's triangles that meet B, and
+// whose other triangles lie outside B; so cutting any piece inside B by it gives the same cut
+// as the full cutter, and neighbouring pieces cropped differently still share their cut faces.
+// Returns std::nullopt when no crop is smaller than the full cutter (use it), an empty solid when
+// the cutter's surface cannot meet B (the piece is not cut). Deterministic for a given B; safe
+// to call from several threads at once. Built alongside the full cutter by the builders below
+// (out parameter `crop`), no check needed: the guarantees hold by construction.
+using CutterCrop = std::function<std::optional<SolidMesh>(const Box3& box)>;
 
 // A plane cut: a (possibly displaced) quadrilateral sheet, closed into a slab behind it.
 struct PlaneCutterParams {
@@ -62,7 +74,13 @@ struct PlaneCutterParams {
 // empty mesh_bounds, non-finite displacement, more triangles than max_triangles (the message says
 // "more than the allowed N triangles"). Cost O(quality^2) vertices and calls (plus the walls:
 // 8 * quality * rows triangles).
-Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds);
+// With `crop`, *crop receives the slab's CutterCrop (convex quadrilaterals; empty function for a
+// non-convex one): the sub-slab over the grid cells whose footprint (along n) meets the box's,
+// widened by one cell, with the same back cap plane and wall rows (where the sub-grid reaches the
+// sheet's border its walls are the full slab's). It keeps a copy of the sheet's vertices.
+// O(quality^2) per crop for the footprint test plus the sub-slab's size.
+Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds,
+                                    CutterCrop* crop = nullptr);
 
 // A cylinder (or truncated cone, or cone) cut: capped and subdivided along its axis.
 struct CylinderCutterParams {
@@ -97,7 +115,27 @@ struct VolumeCutterParams {
   // Most triangles the surface may have, 0 = no limit: counted on the sampled grid
   // (marching_cubes_triangle_count()) before the surface is built.
   uint64_t max_triangles = 0;
+  // Optional (empty: the whole grid): build only the part of the cutter over this box, e.g. the
+  // mesh's bounding box. Samples outside volume_sample_range(*this, region) are not evaluated
+  // (the field is not called there) and count as outside, so the surface is the crop of the full
+  // one to `region` (CutterCrop above): the same triangles over it, closed beyond it. Cutting a
+  // mesh inside `region` gives the same fragments as with the whole cutter. The emptiness check
+  // then counts only the evaluated samples.
+  Box3 region;
 };
+
+// The samples of the volume's grid that its crop to `box` keeps (indices per axis, inclusive):
+// every sample of every grid cell whose placed image meets the box, and one more sample on
+// each side. `empty` when the box lies beyond the grid's padding, `all` when it is the whole grid.
+struct VolumeSampleRange {
+  std::array<uint32_t, 3> first{}, last{};
+  bool empty = false, all = false;
+  bool contains(uint32_t i, uint32_t j, uint32_t k) const {
+    return !empty && i >= first[0] && i <= last[0] && j >= first[1] && j <= last[1] &&
+           k >= first[2] && k <= last[2];
+  }
+};
+VolumeSampleRange volume_sample_range(const VolumeCutterParams& volume, const Box3& box);
 
 // Marching-cubes solid (marching_cubes.hpp: closed, manifold, no self-intersection by
 // construction; no zero-area triangle). Where the region reaches the sampling box the surface is
@@ -105,6 +143,10 @@ struct VolumeCutterParams {
 // Errors (kInvalidArgument): quality out of range, scale <= 0, non-finite placement, no sample
 // inside the region ("the cutter is empty"), more triangles than max_triangles ("more than the
 // allowed N triangles"). Cost O(quality^3) calls, memory 8 * quality^3 bytes.
-Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& volume);
+// With `crop`, *crop receives the volume's CutterCrop: marching cubes on the same grid with every
+// sample more than one sample outside the box's grid-space range set to NaN (outside), so cells
+// over the box keep their triangles exactly and the surface closes inside the widened range.
+// It keeps a copy of the samples (8 * quality^3 bytes). O(quality^3) per crop.
+Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& volume, CutterCrop* crop = nullptr);
 
 }  // namespace meshbits

@@ -90,6 +90,10 @@ struct RecipeCutters {
   std::vector<std::string> elements;  // "planes[0]", "cylinders[1]", "volumes[0]": recipe paths
   // planes: grid cells per side after refinement; cylinders: segments; volumes: samples per axis
   std::vector<uint32_t> cells;
+  // Per cutter: its crop to a piece's box (CutterCrop, cutter.hpp; planes with a convex
+  // quadrilateral and volumes; empty for the others), passed to fracture() as
+  // FractureOptions::crops by fracture_with_recipe_cutters().
+  std::vector<CutterCrop> crops;
   size_t triangle_count() const {
     size_t n = 0;
     for (const SolidMesh& s : solids) n += s.triangle_count();
@@ -104,6 +108,11 @@ struct RecipeCutterOptions {
   // check_solid(cutter, *engine) also runs the engine's zero-area and self-intersection tests
   // (O(n log n) per cutter); full_check without an engine is refused (kInvalidArgument).
   bool full_check = false;
+  // false: skip even check_closed() (O(n log n) per cutter: ~8 ms for a 14k-triangle cylinder,
+  // as much as a third of a small recipe's split). The builders guarantee closedness by
+  // construction (tests/fracture checks them); decode_fracture() skips it, as the call a game
+  // makes at the moment of impact. Ignored with full_check.
+  bool check_closed = true;
   // The engine for full_check and for planes whose quadrilateral is not convex (the builder checks
   // those slabs for folds: PlaneCutterParams::engine); nullptr: such planes are refused.
   // fracture_recipe() fills it with its own engine when it is nullptr.

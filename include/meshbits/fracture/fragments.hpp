@@ -5,15 +5,38 @@
 // standard library.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
 #include "meshbits/core/status.hpp"
 #include "meshbits/fracture/boolean.hpp"
+#include "meshbits/fracture/cutter.hpp"
 #include "meshbits/fracture/solid_mesh.hpp"
 
 namespace meshbits {
+
+// Progress and cancellation of a running fracture() (the job API, fracture_job.hpp, uses it).
+// Shared with the worker threads: the counters are atomics; on_fragment is called from a worker
+// thread (several at once when fracture() runs in parallel), so it must be thread-safe.
+struct FractureProgress {
+  // Set by the caller at any time: fracture() stops before its next split or fragment finishing
+  // step and returns kCancelled ("cancelled"), freeing everything it built.
+  std::atomic<bool> cancel{false};
+  std::atomic<uint64_t> splits{0};     // engine.split() calls done
+  std::atomic<uint64_t> pieces{0};     // fragments the splitting phase has produced so far
+  std::atomic<uint64_t> finished{0};   // fragments rounded, repaired and checked
+  std::atomic<uint64_t> total{0};      // first_index + fragment count, once splitting is over
+  // Added to the indices passed to on_fragment (decode_fracture() sets it to the index of the
+  // part's first fragment; 0 for a lone fracture() call).
+  std::atomic<uint64_t> first_index{0};
+  // Called once per fragment as soon as it is final, with first_index + its index in the result
+  // (indices are final: the splitting phase is over when the first call is made) and the
+  // fragment itself, as it will appear in the returned vector. Optional.
+  std::function<void(size_t index, const SolidMesh& fragment)> on_fragment;
+};
 
 struct FractureOptions {
   // Worker threads: 0 = TBB's default (all cores), 1 = run on the calling thread only.
@@ -21,7 +44,10 @@ struct FractureOptions {
   // Fragments are split concurrently only when the pieces about to be cut, plus the next cutter
   // once per piece, hold at least this many triangles in total (and finished concurrently when the
   // fragments do); below it, task overhead outweighs the gain.
-  size_t parallel_min_triangles = 20000;
+  // Measured (bench_fracture, 2 cores): a CGAL split of a few thousand triangles takes several
+  // milliseconds, TBB's task overhead microseconds; 20000 (the old value) kept the example recipes
+  // sequential.
+  size_t parallel_min_triangles = 2000;
   // check_solid() the input mesh and every cutter before cutting (O(n log n) each; recommended
   // for data from a file). Without it, bad input makes split() fail or produce garbage.
   bool check_input = true;
@@ -46,6 +72,15 @@ struct FractureOptions {
   // already tests every face a cut created, which suffices for valid input; this also catches
   // input that was not checked). Costs about one self-intersection test of the whole output.
   bool check_fragments = false;
+  // Optional, one per cutter (or empty: none): cutter j is cropped to the box of every piece it
+  // splits with crops[j] (CutterCrop in cutter.hpp, built by the cutter builders; an empty
+  // function: not cropped), so a small piece is split by a small cutter. The crop is identical
+  // to the full cutter over the piece's box, so the fragments are the same as without it (same
+  // cut, same bytes: tests/fracture/fracture_test.cpp checks it on the example recipes); a crop
+  // that misses the piece skips its split.
+  std::span<const CutterCrop> crops;
+  // Optional progress counters, cancellation and per-fragment callback (see FractureProgress).
+  FractureProgress* progress = nullptr;
 };
 
 // Cuts `mesh` with `cutters` (closed solids, e.g. from cutter.hpp) and returns the fragments.
@@ -75,8 +110,8 @@ struct FractureOptions {
 // are refused: fill their holes first) or a cutter is not (named "cutter i"); kInvalidArgument for
 // a cutter whose bounding box misses the mesh's (it would cut nothing); kUnsupported when a cut
 // would leave a non-manifold piece or a fragment keeps a self-intersection no short-edge collapse
-// removes (move the cutter slightly). Parallel across fragments (TBB) above
-// options.parallel_min_triangles.
+// removes (move the cutter slightly); kCancelled when options.progress->cancel was set. Parallel
+// across fragments (TBB) above options.parallel_min_triangles.
 // Cost: one split per (fragment, touching cutter) pair, plus per fragment a self-intersection
 // test of the faces the cuts created (O(k log n)).
 // Every boolean, zero-area and self-intersection test goes through `engine` (the engine's own

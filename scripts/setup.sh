@@ -18,10 +18,14 @@ as_root apt-get install -y -qq --no-install-recommends \
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   as_root apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
-(cd tests/validator && npm ci --no-audit --no-fund --loglevel=error)
-# The JS packages of web/ (three.js, manifold-3d, puppeteer-core) and the WebAssembly module
-# web/dist/meshbits.wasm (docs/web.md "WebAssembly").
-(cd web && npm ci --no-audit --no-fund --loglevel=error)
+# The validator's npm package and the JS packages of web/ (three.js, manifold-3d, puppeteer-core):
+# the downloads wait on the network, not the CPU, so they run while the release build compiles.
+npm_log=$(mktemp)
+trap 'rm -f "$npm_log"' EXIT
+( (cd tests/validator && npm ci --no-audit --no-fund --loglevel=error) &&
+  (cd web && npm ci --no-audit --no-fund --loglevel=error) ) >"$npm_log" 2>&1 &
+npm_pid=$!
+# The WebAssembly module web/dist/meshbits.wasm (docs/web.md "WebAssembly").
 scripts/build_wasm.sh
 
 jobs=$(nproc)
@@ -30,5 +34,9 @@ for preset in release asan fuzz; do
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset" -j "$jobs"
   echo "setup: built $preset in $((SECONDS - start)) s"
+  if [ "$preset" = release ]; then
+    wait "$npm_pid" || { cat "$npm_log"; echo "setup: npm ci failed" >&2; exit 1; }
+    cat "$npm_log"
+  fi
 done
 echo "setup: built build/release, build/asan and build/fuzz"

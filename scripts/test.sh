@@ -6,35 +6,66 @@ cd "$(dirname "$0")/.."
 jobs=$(nproc)
 ctest --preset release -j "$jobs"
 ctest --preset asan -j "$jobs"
+# The package as a consumer sees it: the examples built against an installed prefix, through
+# pkg-config and through add_subdirectory, and a core-only consumer that needs no heavy dependency.
+# It shares no files with the build without CGAL and is mostly single-threaded (install, CMake
+# configures, links), so it runs beside it; its output follows once both are done.
+package_log=$(mktemp)
+JOBS=$jobs scripts/test_package.sh build/release >"$package_log" 2>&1 &
+package_pid=$!
 # The licence fence: everything but the CGAL engine configures, builds and passes its tests with
 # MESHBITS_WITH_CGAL=OFF and CGAL hidden from find_package (the fracture pipeline on the plane test
 # engine among them).
-MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal
-# The package as a consumer sees it: the examples built against an installed prefix, through
-# pkg-config and through add_subdirectory, and a core-only consumer that needs no heavy dependency.
-JOBS=$jobs scripts/test_package.sh build/release
+nocgal_status=0
+MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal || nocgal_status=$?
+package_status=0
+wait "$package_pid" || package_status=$?
+cat "$package_log"
+rm -f "$package_log"
+if [ "$nocgal_status" -ne 0 ]; then exit "$nocgal_status"; fi
+if [ "$package_status" -ne 0 ]; then exit "$package_status"; fi
 # The WebAssembly module and its JS API in Node (bit-exact against the CLI and the native library),
 # the three.js helpers and the demo in headless Chromium (docs/web.md).
 scripts/test_web.sh
 # Short libFuzzer runs of every decoder and reader (crashes, over-reads, UB, round-trip
-# violations): 12 s each, from the seeds meshbits_fuzz_seeds writes from data/ and the saved
-# reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression fails at
-# once). A crash leaves its input in build/fuzz/artifacts/.
+# violations): 12 s of one core each, from the seeds meshbits_fuzz_seeds writes from data/ and the
+# saved reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression
+# fails at once). One target per core at a time (each is a single process): on the 2-core CI
+# machine the six take 36 s instead of 72, each with the same 12 s of one core. A crash leaves its
+# input in build/fuzz/artifacts/.
 corpus=$(mktemp -d)
 trap 'rm -rf "$corpus"' EXIT
 build/fuzz/meshbits_fuzz_seeds data "$corpus/seeds"
 mkdir -p build/fuzz/artifacts
-for target in fuzz_payload fuzz_ao_record fuzz_gltf fuzz_obj fuzz_recipe_json fuzz_fracture_record; do
-  dirs=("$corpus/$target")
+# fuzz TARGET: runs one target for 12 s, its output in $corpus/TARGET.log.
+fuzz() {
+  local target=$1
+  local dirs=("$corpus/$target")
   mkdir -p "$corpus/$target"
-  [ -d "$corpus/seeds/$target" ] && dirs+=("$corpus/seeds/$target")
-  [ -d "fuzz/regressions/$target" ] && dirs+=("fuzz/regressions/$target")
-  if ! "build/fuzz/$target" -max_total_time=12 -max_len=4096 -timeout=10 -print_final_stats=0 \
-      -artifact_prefix="build/fuzz/artifacts/$target-" "${dirs[@]}" >"$corpus/$target.log" 2>&1; then
-    tail -n 40 "$corpus/$target.log"
-    echo "$target: FAILED (input saved in build/fuzz/artifacts/)"
-    exit 1
-  fi
-  tail -n 1 "$corpus/$target.log"
-  echo "$target: no crash in 12 s"
+  if [ -d "$corpus/seeds/$target" ]; then dirs+=("$corpus/seeds/$target"); fi
+  if [ -d "fuzz/regressions/$target" ]; then dirs+=("fuzz/regressions/$target"); fi
+  "build/fuzz/$target" -max_total_time=12 -max_len=4096 -timeout=10 -print_final_stats=0 \
+    -artifact_prefix="build/fuzz/artifacts/$target-" "${dirs[@]}" >"$corpus/$target.log" 2>&1
+}
+targets=(fuzz_payload fuzz_ao_record fuzz_gltf fuzz_obj fuzz_recipe_json fuzz_fracture_record)
+for ((i = 0; i < ${#targets[@]}; i += jobs)); do
+  batch=("${targets[@]:i:jobs}")
+  pids=()
+  for target in "${batch[@]}"; do
+    fuzz "$target" &
+    pids+=($!)
+  done
+  failed=0
+  for k in "${!batch[@]}"; do
+    target=${batch[$k]}
+    if wait "${pids[$k]}"; then
+      tail -n 1 "$corpus/$target.log"
+      echo "$target: no crash in 12 s"
+    else
+      tail -n 40 "$corpus/$target.log"
+      echo "$target: FAILED (input saved in build/fuzz/artifacts/)"
+      failed=1
+    fi
+  done
+  if [ "$failed" -ne 0 ]; then exit 1; fi
 done

@@ -31,7 +31,8 @@ meshbits_add_library(fracture
   src/fracture/fracture_surface.cpp
   src/fracture/prepare_mesh.cpp
   src/fracture/repair_solid.cpp
-  src/fracture/encode_fracture.cpp)
+  src/fracture/encode_fracture.cpp
+  src/fracture/fragment_attributes.cpp)
 target_link_libraries(meshbits_fracture
   PUBLIC meshbits_core
   PRIVATE meshbits_warnings TBB::tbb $<BUILD_INTERFACE:glm::glm>
@@ -79,6 +80,9 @@ if(MESHBITS_BUILD_TESTS)
     # The use-case API (encode_fracture.hpp) on generated meshes, with the CGAL engine.
     meshbits_add_test(encode_fracture_test SOURCES tests/fracture/encode_fracture_test.cpp
       LIBS meshbits_boolean_cgal)
+    # The input surface's attributes and materials on the fragments (issue 9 section 1).
+    meshbits_add_test(fragment_attributes_test SOURCES tests/fracture/fragment_attributes_test.cpp
+      LIBS meshbits_boolean_cgal)
     # Cutters cropped per piece (same fragments as uncropped) and the job API (cancel, poll, stream).
     meshbits_add_test(fracture_job_test SOURCES tests/fracture/fracture_job_test.cpp
       LIBS meshbits_boolean_cgal)
@@ -104,6 +108,13 @@ if(MESHBITS_BUILD_BENCH AND MESHBITS_WITH_CGAL)
   target_compile_definitions(bench_fracture PRIVATE MESHBITS_SHARED_DIR="${MESHBITS_SHARED_DIR}"
     MESHBITS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   target_link_libraries(bench_fracture PRIVATE meshbits_boolean_cgal meshbits_warnings benchmark::benchmark)
+  # The attribute step of decode_fracture() against the booleans (fragment_attributes.hpp).
+  add_executable(bench_fragment_attributes bench/fragment_attributes_bench.cpp)
+  target_include_directories(bench_fragment_attributes PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(bench_fragment_attributes PRIVATE
+    MESHBITS_SHARED_DIR="${MESHBITS_SHARED_DIR}" MESHBITS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  target_link_libraries(bench_fragment_attributes PRIVATE meshbits_boolean_cgal meshbits_warnings
+    benchmark::benchmark)
 endif()
 
 # libFuzzer targets for the recipe JSON parser and the fracture record decoder (clang only, like

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "meshbits/core/reservoir.hpp"
+#include "meshbits/fracture/fragment_attributes.hpp"
 #include "meshbits/fracture/solid_mesh.hpp"
 
 namespace meshbits {
@@ -326,6 +327,10 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
   t0 = Clock::now();
   if (Result<void> ok = check_arrays(positions, triangles); !ok)
     return failing(FractureStep::kMesh, ok.error());
+  if (options.attributes)
+    if (Result<void> ok = validate_surface_attributes(*options.attributes, triangles.size() / 3);
+        !ok)
+      return failing(FractureStep::kOptions, ok.error());
   const SolidMesh solid = solid_of(positions, triangles);
   PrepareMeshOptions po;
   po.surface = options.surface;
@@ -423,6 +428,18 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
         off[k] = static_cast<float>(options.explode * diagonal * d.area[k] * scale);
       fm.offset = {off[0], off[1], off[2]};
     }
+  }
+  if (options.attributes) {
+    const auto ta = Clock::now();
+    Result<FragmentAttributeTransfer> transfer = FragmentAttributeTransfer::make(
+        positions, triangles, *options.attributes, out.recipe, *cutters);
+    if (!transfer) return failing(FractureStep::kOptions, transfer.error());
+    FragmentAttributeOptions ao;
+    ao.threads = options.fracture.threads;
+    ao.parallel_min_triangles = options.fracture.parallel_min_triangles;
+    if (Result<void> ok = transfer->apply(out.fragments, ao); !ok)
+      return failing(FractureStep::kFracture, ok.error());
+    out.ms.attributes = ms_since(ta);
   }
   out.ms.convert = ms_since(t0);
   return out;

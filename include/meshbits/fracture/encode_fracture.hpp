@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "meshbits/core/attributes.hpp"
 #include "meshbits/core/inspect.hpp"
 #include "meshbits/core/mesh.hpp"
 #include "meshbits/core/payload.hpp"
@@ -157,6 +158,13 @@ struct DecodeFractureOptions {
   // (open meshes, self-intersecting shells) are cut along the cutters as open surfaces, without
   // caps; closed parts are still sealed. false: such a part is an error (kMesh).
   bool surface = false;
+  // The input surface's vertex attributes and materials, indexed like `triangles` (one element per
+  // triangle corner: MeshFile::surface_attributes()). Set: every FragmentMesh gets attributes and
+  // materials (FragmentAttributeTransfer, fragment_attributes.hpp; rules in docs/fragments.md),
+  // its vertices split where the attributes are (seams, hard edges, the crack's rim). A set that
+  // does not fit the triangles (validate_surface_attributes()) is kInvalidArgument, kOptions.
+  // nullptr: positions only, no cost.
+  const SurfaceAttributes* attributes = nullptr;
 };
 
 struct FractureTimings {  // wall-clock milliseconds of decode_fracture()'s steps
@@ -164,7 +172,8 @@ struct FractureTimings {  // wall-clock milliseconds of decode_fracture()'s step
   double check_mesh = 0;  // prepare_mesh(): repairs and check_solid() of every part
   double cutters = 0;     // make_recipe_cutters()
   double fracture = 0;    // the booleans (fracture())
-  double convert = 0;     // SolidMesh -> FragmentMesh, volumes, centroids
+  double convert = 0;     // SolidMesh -> FragmentMesh, volumes, centroids (and attributes)
+  double attributes = 0;  // part of convert: the attributes and materials (options.attributes)
 };
 
 struct DecodedFracture {

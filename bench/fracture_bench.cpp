@@ -70,7 +70,7 @@ SolidMesh plane(const Box3& box, Vec3d point, Vec3d n, uint32_t quality, double 
   return *make_plane_cutter(p, box, crop);
 }
 
-SolidMesh cylinder(const Box3& box, double radius_fraction) {
+SolidMesh cylinder(const Box3& box, double radius_fraction, CutterCrop* crop = nullptr) {
   const Vec3d c = box.center();
   const double d = box.diagonal();
   CylinderCutterParams p;
@@ -78,10 +78,10 @@ SolidMesh cylinder(const Box3& box, double radius_fraction) {
   p.center1 = {c[0] + 0.02 * d, box.max[1] + 0.05 * d, c[2] + 0.03 * d};
   p.radius0 = p.radius1 = radius_fraction * d;
   p.segments = 64;
-  return *make_cylinder_cutter(p);
+  return *make_cylinder_cutter(p, crop);
 }
 
-// `crops` (optional) receives one CutterCrop per cutter (planes and the volume; the cylinder has none).
+// `crops` (optional) receives one CutterCrop per cutter.
 std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut, std::vector<CutterCrop>* crops = nullptr) {
   const Box3 box = bounds(mesh);
   const Vec3d c = box.center();
@@ -96,7 +96,7 @@ std::vector<SolidMesh> cutters_for(const SolidMesh& mesh, int cut, std::vector<C
                                   plane(box, {c[0] + 0.04 * d, c[1], c[2]}, {1, -0.1, 0.2}, 64, 0, &k[1]),
                                   plane(box, {c[0], c[1], c[2] - 0.09 * d}, {0.1, 0.2, 1}, 64, 0, &k[2]),
                                   plane(box, {c[0] - 0.12 * d, c[1], c[2]}, {1, 0.3, -0.1}, 64, 0.008 * d, &k[3]),
-                                  cylinder(box, 0.06)};
+                                  cylinder(box, 0.06, &k[4])};
       VolumeCutterParams v;
       v.field = [](double x, double y, double z) {
         return 0.7 - std::sqrt(x * x + y * y + z * z) + 0.08 * std::sin(5 * x) * std::cos(4 * y + z);

@@ -335,7 +335,106 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   return full;
 }
 
-Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl) {
+namespace {
+
+// A cap: concentric scaled copies of the rim (indices into m, in order around), then a centre
+// vertex; the top cap winds the other way. Rings spaced about `cell` apart.
+void add_disc(SolidMesh& m, const std::vector<uint32_t>& rim, const Vec3d& centre, double radius, double cell,
+              bool top) {
+  const size_t S = rim.size();
+  const uint32_t cap_rings = static_cast<uint32_t>(std::clamp(std::ceil(radius / cell), 1.0, 65536.0));
+  std::vector<uint32_t> ring = rim, next(S);
+  for (uint32_t i = 1; i < cap_rings; ++i) {
+    const double s = 1 - double(i) / cap_rings;
+    for (size_t j = 0; j < S; ++j) next[j] = push_vertex(m, add(centre, mul(sub(m.vertex(rim[j]), centre), s)));
+    for (size_t j = 0; j < S; ++j) {
+      const uint32_t A = ring[j], B = ring[(j + 1) % S], C = next[(j + 1) % S], D = next[j];
+      if (top) {
+        push_triangle(m, A, B, C);
+        push_triangle(m, A, C, D);
+      } else {
+        push_triangle(m, B, A, D);
+        push_triangle(m, B, D, C);
+      }
+    }
+    ring.swap(next);
+  }
+  const uint32_t mid = push_vertex(m, centre);
+  for (size_t j = 0; j < S; ++j) {
+    if (top)
+      push_triangle(m, ring[j], ring[(j + 1) % S], mid);
+    else
+      push_triangle(m, ring[(j + 1) % S], ring[j], mid);
+  }
+}
+
+// What a cylinder's crop needs: its side ring vertices and frame. A crop keeps the rings whose
+// axial slab meets the box's axial range, plus one each side, and closes them with flat caps in
+// the planes of the end rings (each ring lies in its plane: the displacement is radial), which lie
+// a ring spacing or more beyond the box; where it reaches an end, the end cap is the full one.
+struct CylinderPlan {
+  uint32_t S = 0, rings = 0;
+  bool apex0 = false, apex1 = false;
+  Vec3d center0{}, center1{}, axis{}, a{};
+  double L = 0, radius0 = 0, radius1 = 0, cell = 0;
+  std::vector<uint32_t> ring_start;
+  std::vector<double> side;  // the full cylinder's side ring vertices
+
+  std::optional<SolidMesh> crop(const Box3& box) const {
+    if (box.empty()) return SolidMesh{};
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < 8; ++k) {
+      const Vec3d p{(k & 1 ? box.max : box.min)[0], (k & 2 ? box.max : box.min)[1], (k & 4 ? box.max : box.min)[2]};
+      const double t = dot(sub(p, center0), a) / L;
+      lo = std::min(lo, t), hi = std::max(hi, t);
+    }
+    const double slack = 1e-9 * (1 + box.diagonal() / L);
+    if (hi < -slack || lo > 1 + slack) return SolidMesh{};  // beyond the end planes
+    const double R = static_cast<double>(rings);
+    const int64_t first = std::max<int64_t>(0, static_cast<int64_t>(std::floor(std::max(lo, 0.0) * R)) - 1);
+    const int64_t last =
+        std::min<int64_t>(rings, static_cast<int64_t>(std::ceil(std::min(hi, 1.0) * R)) + 1);
+    const auto k0 = static_cast<uint32_t>(first), k1 = static_cast<uint32_t>(last);
+    if (k0 == 0 && k1 == rings) return std::nullopt;
+    if (k0 >= k1) return std::nullopt;  // (cannot happen: the range spans two rings or more)
+    auto is_apex = [&](uint32_t k) { return (k == 0 && apex0) || (k == rings && apex1); };
+    SolidMesh m;
+    std::vector<uint32_t> start(k1 - k0 + 1);
+    for (uint32_t k = k0; k <= k1; ++k) {
+      start[k - k0] = static_cast<uint32_t>(m.vertex_count());
+      const uint32_t n = is_apex(k) ? 1 : S;
+      for (uint32_t j = 0; j < n; ++j) {
+        const double* q = &side[3 * (size_t{ring_start[k]} + j)];
+        push_vertex(m, {q[0], q[1], q[2]});
+      }
+    }
+    auto vertex = [&](uint32_t k, uint32_t j) { return is_apex(k) ? start[k - k0] : start[k - k0] + j % S; };
+    for (uint32_t k = k0; k < k1; ++k)
+      for (uint32_t j = 0; j < S; ++j) {
+        if (!is_apex(k + 1)) push_triangle(m, vertex(k, j), vertex(k + 1, j + 1), vertex(k + 1, j));
+        if (!is_apex(k)) push_triangle(m, vertex(k, j), vertex(k, j + 1), vertex(k + 1, j + 1));
+      }
+    auto cap = [&](uint32_t k, bool top) {
+      if (is_apex(k)) return;
+      std::vector<uint32_t> rim(S);
+      for (uint32_t j = 0; j < S; ++j) rim[j] = vertex(k, j);
+      if (k == 0) return add_disc(m, rim, center0, radius0, cell, false);       // the full end caps
+      if (k == rings) return add_disc(m, rim, center1, radius1, cell, true);
+      const double t = double(k) / rings;  // the ring's own centre and radius, as the builder's
+      add_disc(m, rim, add(center0, mul(axis, t)), radius0 + (radius1 - radius0) * t, cell, top);
+    };
+    cap(k0, false);
+    cap(k1, true);
+    if (signed_volume(m) < 0)  // as finish()
+      for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
+    return m;
+  }
+};
+
+}  // namespace
+
+Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl, CutterCrop* crop) {
+  if (crop) *crop = CutterCrop{};
   const uint32_t S = cyl.segments;
   if (S < 3 || S > 65536) return invalid("cylinder cutter: segments " + std::to_string(S) + " is outside [3, 65536]");
   if (!finite(cyl.center0) || !finite(cyl.center1) || !std::isfinite(cyl.radius0) || !std::isfinite(cyl.radius1))
@@ -392,34 +491,31 @@ Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl) {
     }
   // Caps: concentric scaled copies of the rim, then a centre vertex. The top cap winds the other way.
   auto add_cap = [&](uint32_t rim_ring, const Vec3d& centre, double radius, bool top) {
-    const uint32_t cap_rings = static_cast<uint32_t>(std::clamp(std::ceil(radius / cell), 1.0, 65536.0));
-    std::vector<uint32_t> ring(S), next(S);
-    for (uint32_t j = 0; j < S; ++j) ring[j] = side(rim_ring, j);
-    for (uint32_t i = 1; i < cap_rings; ++i) {
-      const double s = 1 - double(i) / cap_rings;
-      for (uint32_t j = 0; j < S; ++j) next[j] = push_vertex(m, add(centre, mul(sub(m.vertex(side(rim_ring, j)), centre), s)));
-      for (uint32_t j = 0; j < S; ++j) {
-        const uint32_t A = ring[j], B = ring[(j + 1) % S], C = next[(j + 1) % S], D = next[j];
-        if (top) {
-          push_triangle(m, A, B, C);
-          push_triangle(m, A, C, D);
-        } else {
-          push_triangle(m, B, A, D);
-          push_triangle(m, B, D, C);
-        }
-      }
-      ring.swap(next);
-    }
-    const uint32_t mid = push_vertex(m, centre);
-    for (uint32_t j = 0; j < S; ++j) {
-      if (top)
-        push_triangle(m, ring[j], ring[(j + 1) % S], mid);
-      else
-        push_triangle(m, ring[(j + 1) % S], ring[j], mid);
-    }
+    std::vector<uint32_t> rim(S);
+    for (uint32_t j = 0; j < S; ++j) rim[j] = side(rim_ring, j);
+    add_disc(m, rim, centre, radius, cell, top);
   };
   if (!apex0) add_cap(0, cyl.center0, cyl.radius0, false);
   if (!apex1) add_cap(rings, cyl.center1, cyl.radius1, true);
+  if (crop) {
+    auto plan = std::make_shared<CylinderPlan>();
+    plan->S = S;
+    plan->rings = rings;
+    plan->apex0 = apex0;
+    plan->apex1 = apex1;
+    plan->center0 = cyl.center0;
+    plan->center1 = cyl.center1;
+    plan->axis = axis;
+    plan->a = a;
+    plan->L = L;
+    plan->radius0 = cyl.radius0;
+    plan->radius1 = cyl.radius1;
+    plan->cell = cell;
+    plan->ring_start = ring_start;
+    const size_t side_vertices = ring_start[rings] + (apex1 ? 1 : S);
+    plan->side.assign(m.positions.begin(), m.positions.begin() + 3 * static_cast<std::ptrdiff_t>(side_vertices));
+    *crop = [plan](const Box3& box) { return plan->crop(box); };
+  }
   return finish(std::move(m), "cylinder cutter");
 }
 

@@ -94,7 +94,7 @@ Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, co
   return make_plane_cutter(p, mesh_box, crop);  // the crop keeps the sheet, not `samples`
 }
 
-Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl) {
+Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl, CutterCrop* crop) {
   CylinderCutterParams p;
   p.center0 = to_double(cyl.centers[0]);
   p.center1 = to_double(cyl.centers[1]);
@@ -107,7 +107,7 @@ Result<SolidMesh> build_cylinder(const Recipe& recipe, const CylinderCutter& cyl
       return double{cylinder_displacement(recipe, cyl, static_cast<float>(angle), static_cast<float>(t))};
     };
   }
-  return make_cylinder_cutter(p);
+  return make_cylinder_cutter(p, crop);
 }
 
 // With a non-empty `region` (the mesh's box), only the samples volume_sample_range() keeps for it
@@ -285,7 +285,7 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
                    element_name("cylinders", i) + ": cylinder cutter: it would have " +
                        std::to_string(n) + " triangles, more than the allowed " +
                        std::to_string(left()) + " triangles" + limit_text};
-    if (auto r = add(element_name("cylinders", i), build_cylinder(recipe, c), c.quality); !r) return r.error();
+    if (auto r = add(element_name("cylinders", i), build_cylinder(recipe, c, &crop), c.quality); !r) return r.error();
   }
   for (size_t i = 0; i < recipe.volumes.size(); ++i) {
     const VolumeCutter& v = recipe.volumes[i];

@@ -105,8 +105,8 @@ std::vector<Box3> test_boxes(const Box3& mesh_box) {
 // cutter, with exactly the cutter's triangles over the box.
 TEST(CutterCrop, ClosedAndIdenticalOverTheBox) {
   size_t crops_tested = 0;
-  for (const char* name :
-       {"bulb_8_fragments", "vase_three_pieces", "rock_volume", "cube_crack_noise"}) {
+  for (const char* name : {"bulb_8_fragments", "vase_three_pieces", "rock_volume",
+                           "cube_crack_noise", "sphere_cylinder"}) {
     const Example e = load(name);
     RecipeCutterOptions co;
     co.engine = &cgal;

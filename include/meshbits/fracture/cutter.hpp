@@ -99,7 +99,10 @@ struct CylinderCutterParams {
 // width apart, so triangles are near-square.
 // Errors (kInvalidArgument): segments out of range, non-finite values, coincident centres,
 // a radius < 0 or both 0, a displaced radius <= 0 somewhere. Cost O(segments * (rings + cap rings)).
-Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cylinder);
+// With `crop`, *crop receives the cylinder's CutterCrop: the rings whose axial slab meets the
+// box's axial range, plus one ring each side, closed by flat caps in the end rings' planes (the
+// full caps where the range reaches an end). Keeps a copy of the side's vertices. O(crop size).
+Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cylinder, CutterCrop* crop = nullptr);
 
 // A volumetric cut: the region {field > threshold} of a 3D field over [-1,1]^3, placed in the mesh.
 struct VolumeCutterParams {

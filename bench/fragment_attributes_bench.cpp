@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "meshbits/fracture/boolean_cgal.hpp"
@@ -25,27 +26,42 @@ namespace {
 
 using namespace meshbits;
 
-// NORMAL (face normal), TANGENT (an edge direction, w = 1), TEXCOORD_0 (x, y) per corner and
-// material = triangle % 4: the channels of a typical textured asset.
+// NORMAL (smooth: area-weighted over the triangles around each position), TANGENT (NORMAL x a
+// world axis, w = 1), TEXCOORD_0 (x, z) per corner and material = triangle % 4: the channels of a
+// typical textured asset, seams only where the input has split positions (none here).
 SurfaceAttributes synthetic_attributes(const Mesh& m) {
   SurfaceAttributes a;
   AttributeChannel n{"NORMAL", 3, {}}, t{"TANGENT", 4, {}}, uv{"TEXCOORD_0", 2, {}};
   const size_t nt = m.triangles.size() / 3;
+  std::map<std::array<float, 3>, std::array<double, 3>> normal_at;
+  auto key = [&](uint32_t v) {
+    return std::array<float, 3>{m.positions[3 * size_t{v}], m.positions[3 * size_t{v} + 1],
+                                m.positions[3 * size_t{v} + 2]};
+  };
   for (size_t f = 0; f < nt; ++f) {
-    double p[3][3];
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) p[k][c] = m.positions[3 * size_t{m.triangles[3 * f + k]} + c];
+    std::array<float, 3> p[3];
+    for (int k = 0; k < 3; ++k) p[k] = key(m.triangles[3 * f + k]);
     const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
     const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                   e1[0] * e2[1] - e1[1] * e2[0]};
-    const double l = std::max(std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), 1e-30);
-    const double le = std::max(std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]), 1e-30);
+    const double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                         e1[0] * e2[1] - e1[1] * e2[0]};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) normal_at[p[k]][i] += c[i];
+  }
+  for (size_t f = 0; f < nt; ++f) {
     for (int k = 0; k < 3; ++k) {
-      n.values.insert(n.values.end(), {float(c[0] / l), float(c[1] / l), float(c[2] / l)});
+      const std::array<float, 3> p = key(m.triangles[3 * f + k]);
+      const std::array<double, 3>& s = normal_at[p];
+      const double l = std::max(std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]), 1e-30);
+      const double q[3] = {s[0] / l, s[1] / l, s[2] / l};
+      // tangent = q x (0, 1, 0) or q x (1, 0, 0) near the poles
+      double tg[3] = {-q[2], 0, q[0]};
+      if (std::fabs(q[1]) > 0.9) tg[0] = 0, tg[1] = q[2], tg[2] = -q[1];
+      const double lt = std::max(std::sqrt(tg[0] * tg[0] + tg[1] * tg[1] + tg[2] * tg[2]), 1e-30);
+      n.values.insert(n.values.end(), {float(q[0]), float(q[1]), float(q[2])});
       t.values.insert(t.values.end(),
-                      {float(e1[0] / le), float(e1[1] / le), float(e1[2] / le), 1.0f});
-      uv.values.insert(uv.values.end(), {float(p[k][0]), float(p[k][1])});
+                      {float(tg[0] / lt), float(tg[1] / lt), float(tg[2] / lt), 1.0f});
+      uv.values.insert(uv.values.end(), {p[0], p[2]});
     }
     a.materials.push_back(static_cast<int32_t>(f % 4));
   }

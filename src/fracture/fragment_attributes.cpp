@@ -160,25 +160,29 @@ Weights weights_at(const V3& p, const Tri& t, double eps) {
 std::vector<double> corner_normals(const std::vector<Tri>& tris, size_t vertex_count,
                                    const std::vector<uint8_t>& wanted = {}) {
   const size_t nt = tris.size();
-  std::vector<uint32_t> start(vertex_count + 1, 0), faces(3 * nt);
+  // Corners around each vertex (CSR, corner = 3 x triangle + k) and each corner's angle, once.
+  std::vector<uint32_t> start(vertex_count + 1, 0), corners(3 * nt);
   for (const Tri& t : tris)
     for (uint32_t v : t.id) ++start[v + 1];
   for (size_t v = 0; v < vertex_count; ++v) start[v + 1] += start[v];
   {
     std::vector<uint32_t> fill(start.begin(), start.end() - 1);
     for (size_t t = 0; t < nt; ++t)
-      for (uint32_t v : tris[t].id) faces[fill[v]++] = static_cast<uint32_t>(t);
+      for (int k = 0; k < 3; ++k) corners[fill[tris[t].id[k]]++] = static_cast<uint32_t>(3 * t + k);
   }
-  const double crease = std::cos(kAttributeCreaseDegrees * std::numbers::pi / 180);
-  auto angle_at = [&](const Tri& t, uint32_t v) {
-    for (int k = 0; k < 3; ++k)
-      if (t.id[k] == v) {
-        const V3 a = unit_or(sub(t.p[(k + 1) % 3], t.p[k]), V3{0, 0, 0});
-        const V3 b = unit_or(sub(t.p[(k + 2) % 3], t.p[k]), V3{0, 0, 0});
-        return std::acos(std::clamp(dot(a, b), -1.0, 1.0));
-      }
-    return 0.0;
+  std::vector<double> angle(3 * nt, -1);  // computed when first needed
+  auto angle_of = [&](uint32_t corner) {
+    double& a = angle[corner];
+    if (a < 0) {
+      const Tri& t = tris[corner / 3];
+      const uint32_t k = corner % 3;
+      const V3 e = unit_or(sub(t.p[(k + 1) % 3], t.p[k]), V3{0, 0, 0});
+      const V3 f = unit_or(sub(t.p[(k + 2) % 3], t.p[k]), V3{0, 0, 0});
+      a = std::acos(std::clamp(dot(e, f), -1.0, 1.0));
+    }
+    return a;
   };
+  const double crease = std::cos(kAttributeCreaseDegrees * std::numbers::pi / 180);
   std::vector<double> out(9 * nt);
   for (size_t t = 0; t < nt; ++t) {
     if (!wanted.empty() && !wanted[t]) continue;
@@ -187,9 +191,9 @@ std::vector<double> corner_normals(const std::vector<Tri>& tris, size_t vertex_c
       const uint32_t v = tris[t].id[k];
       V3 sum{0, 0, 0};
       for (uint32_t i = start[v]; i < start[v + 1]; ++i) {
-        const Tri& g = tris[faces[i]];
-        if (dot(g.normal, nt_) < crease) continue;
-        sum = add(sum, mul(g.normal, angle_at(g, v)));
+        const V3& gn = tris[corners[i] / 3].normal;
+        if (dot(gn, nt_) < crease) continue;
+        sum = add(sum, mul(gn, angle_of(corners[i])));
       }
       const V3 n = unit_or(sum, nt_);
       for (int a = 0; a < 3; ++a) out[9 * t + 3 * k + a] = n[a];
@@ -585,6 +589,10 @@ struct FragmentAttributeTransfer::Impl {
   std::vector<uint32_t> cutter_of;
   std::vector<double> cutter_normals;  // 9 per cutter triangle
   std::vector<Box3> cutter_boxes;
+  // Exact lookups as for the input, on the cutters' vertices rounded to float32 (fragments are
+  // rounded so): most cut faces are whole cutter triangles.
+  std::unordered_map<std::array<uint32_t, 3>, uint32_t, BitsHash> cutter_vertex_of;
+  std::unordered_map<std::array<uint32_t, 3>, uint32_t, BitsHash> cutter_triangle_of;
   std::vector<CutterFrame> frames;
   Grid cutter_grid;
 };
@@ -712,27 +720,48 @@ Result<FragmentAttributeTransfer> FragmentAttributeTransfer::make(
     m.tuple += c.components;
   }
 
-  // Cutters: their triangles (welded by the solids' own vertex numbers, offset per cutter),
-  // smooth corner normals, and texture frames.
+  // Cutters: their triangles near the mesh (welded by the solids' own vertex numbers, offset per
+  // cutter; the others, e.g. a plane slab's back cap, can hold no cut face), smooth corner
+  // normals, and texture frames.
+  Box3 reach = domain;
+  for (int a = 0; a < 3; ++a) {
+    reach.min[a] -= 0.01 * diagonal;
+    reach.max[a] += 0.01 * diagonal;
+  }
   uint32_t base = 0;
   for (size_t j = 0; j < cutters.solids.size(); ++j) {
     const SolidMesh& s = cutters.solids[j];
+    for (uint32_t v : s.triangles)
+      if (v >= s.vertex_count())
+        return Error{Status::kInvalidArgument, "attributes: a cutter index is out of range"};
     for (size_t t = 0; t < s.triangle_count(); ++t) {
       Tri tri;
-      bool ok = true;
+      Box3 box;
       for (int k = 0; k < 3; ++k) {
         const uint32_t v = s.triangles[3 * t + k];
-        if (v >= s.vertex_count()) {
-          ok = false;
-          break;
-        }
         tri.p[k] = s.vertex(v);
         tri.id[k] = base + v;
+        box.extend(tri.p[k]);
       }
-      if (!ok) return Error{Status::kInvalidArgument, "attributes: a cutter index is out of range"};
+      if (!box.overlaps(reach)) continue;
       tri.normal = unit_or(face_normal(tri.p[0], tri.p[1], tri.p[2]), V3{0, 0, 0});
-      m.cutter_valid.push_back(norm(tri.normal) > 0 && tri.id[0] != tri.id[1] &&
-                               tri.id[1] != tri.id[2] && tri.id[0] != tri.id[2]);
+      const bool valid = norm(tri.normal) > 0 && tri.id[0] != tri.id[1] && tri.id[1] != tri.id[2] &&
+                         tri.id[0] != tri.id[2];
+      if (valid) {
+        std::array<uint32_t, 3> ids{};
+        for (int k = 0; k < 3; ++k) {
+          float f[3];  // through a float array (GCC 12 SLP trap, STYLE.md)
+          for (int a = 0; a < 3; ++a) f[a] = static_cast<float>(tri.p[k][a]);
+          ids[k] = m.cutter_vertex_of
+                       .emplace(std::array<uint32_t, 3>{bit_cast<uint32_t>(f[0]),
+                                                        bit_cast<uint32_t>(f[1]),
+                                                        bit_cast<uint32_t>(f[2])},
+                                tri.id[k])
+                       .first->second;
+        }
+        m.cutter_triangle_of.emplace(sorted(ids), static_cast<uint32_t>(m.cutter_tris.size()));
+      }
+      m.cutter_valid.push_back(valid);
       m.cutter_tris.push_back(tri);
       m.cutter_of.push_back(static_cast<uint32_t>(j));
     }
@@ -768,6 +797,20 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
               double{fragment.positions[3 * size_t{v} + 1]},
               double{fragment.positions[3 * size_t{v} + 2]}};
   };
+  // The triangle whose three vertices (by exact position) are those of face t, else UINT32_MAX.
+  using Map = std::unordered_map<std::array<uint32_t, 3>, uint32_t, BitsHash>;
+  auto exact = [&](const Map& vertex_of, const Map& triangle_of, size_t t) {
+    std::array<uint32_t, 3> ids{};
+    for (int k = 0; k < 3; ++k) {
+      const float* q = &fragment.positions[3 * size_t{fragment.triangles[3 * t + k]}];
+      auto it = vertex_of.find(
+          {bit_cast<uint32_t>(q[0]), bit_cast<uint32_t>(q[1]), bit_cast<uint32_t>(q[2])});
+      if (it == vertex_of.end()) return UINT32_MAX;
+      ids[k] = it->second;
+    }
+    auto it = triangle_of.find(sorted(ids));
+    return it == triangle_of.end() ? UINT32_MAX : it->second;
+  };
   const uint32_t C = m.tuple;
   std::vector<float> tuples(3 * nt * C);
   std::vector<int32_t> materials(nt);
@@ -779,20 +822,7 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
     const bool interior = !fragment.interior.empty() && fragment.interior[t] != 0;
     float* out = &tuples[3 * t * C];
     if (!interior) {
-      uint32_t s = UINT32_MAX;
-      {  // an uncut input triangle: found by its vertices
-        std::array<uint32_t, 3> ids{};
-        bool all = true;
-        for (int k = 0; k < 3 && all; ++k) {
-          const float* q = &fragment.positions[3 * size_t{fragment.triangles[3 * t + k]}];
-          auto it = m.vertex_of.find(
-              {bit_cast<uint32_t>(q[0]), bit_cast<uint32_t>(q[1]), bit_cast<uint32_t>(q[2])});
-          all = it != m.vertex_of.end();
-          if (all) ids[k] = it->second;
-        }
-        if (all)
-          if (auto it = m.triangle_of.find(sorted(ids)); it != m.triangle_of.end()) s = it->second;
-      }
+      uint32_t s = exact(m.vertex_of, m.triangle_of, t);  // an uncut input triangle
       if (s == UINT32_MAX) s = nearest(m.tris, m.valid, m.boxes, m.grid, face, m.eps, true);
       materials[t] = m.materials.empty() ? kNoMaterial : m.materials[s];
       const Tri& src = m.tris[s];
@@ -824,10 +854,9 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
     materials[t] = kInteriorMaterial;
     // The cutter triangle the face lies on (none without cutters: the face's own plane, mapped by
     // the box projection in mesh axes).
-    const uint32_t s = m.cutter_tris.empty()
-                           ? UINT32_MAX
-                           : nearest(m.cutter_tris, m.cutter_valid, m.cutter_boxes, m.cutter_grid,
-                                     face, m.eps, false);
+    uint32_t s = exact(m.cutter_vertex_of, m.cutter_triangle_of, t);  // a whole cutter triangle
+    if (s == UINT32_MAX && !m.cutter_tris.empty())
+      s = nearest(m.cutter_tris, m.cutter_valid, m.cutter_boxes, m.cutter_grid, face, m.eps, false);
     const bool found = s != UINT32_MAX;
     const V3 cutter_normal = found ? m.cutter_tris[s].normal : fn;
     const double sign = dot(fn, cutter_normal) < 0 ? -1 : 1;

@@ -96,6 +96,9 @@ if(MESHBITS_BUILD_TESTS)
       # The same through the meshbits binary (encode-fracture, fracture), on data/ and ../shared.
       meshbits_add_cli_test(fracture_cli_test SOURCES tests/cli/fracture_cli_test.cpp
         LIBS meshbits_boolean_cgal meshbits_io)
+      if(TARGET fracture_cli_test)  # stb_image_write for the textured-spot test's texture
+        target_include_directories(fracture_cli_test SYSTEM PRIVATE /usr/include/stb)
+      endif()
     endif()
   endif()
 endif()

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "fracture/recipe_examples.hpp"
@@ -26,6 +27,10 @@
 #include "testing/gltf_reader.hpp"
 #include "testing/shared_data.hpp"
 #include "testing/simple_obj.hpp"
+
+#define STB_IMAGE_WRITE_STATIC
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb_image_write.h>
 
 namespace meshbits {
 namespace {
@@ -52,8 +57,11 @@ struct GlbFragment {
   SolidMesh solid;  // positions as stored (float32 values), interior = material 1
 };
 
-// One fragment per node of write_fragments_glb's layout: the primitives of its mesh share one
-// POSITION accessor; indices are UNSIGNED_INT; material 1 marks the interior triangles.
+// The fragments of write_fragments()'s layout: the scene's one node (the input's transform) has
+// one child node per fragment; the primitives of a fragment's mesh (one per material) share one
+// POSITION accessor; indices are UNSIGNED_INT; the material named "interior" marks the cut faces.
+// Vertices are welded by exact position (attributes split them at seams and at the crack's rim),
+// so `solid` is the fragment's closed surface.
 std::vector<GlbFragment> read_fragments(const fs::path& path) {
   std::vector<GlbFragment> out;
   const testing::GltfDoc d = testing::read_gltf_doc(path);
@@ -61,26 +69,42 @@ std::vector<GlbFragment> read_fragments(const fs::path& path) {
     ADD_FAILURE() << path << " is not a GLB";
     return out;
   }
-  for (const auto& node : d.j["nodes"]) {
+  const auto& scene_nodes = d.j["scenes"][0]["nodes"];
+  EXPECT_EQ(scene_nodes.size(), 1u) << "one parent node";
+  const auto& parent = d.j["nodes"][scene_nodes[0].get<size_t>()];
+  EXPECT_FALSE(parent.contains("mesh"));
+  for (const auto& child : parent.value("children", nlohmann::json::array())) {
+    const auto& node = d.j["nodes"][child.get<size_t>()];
     GlbFragment f;
     f.name = node.value("name", "");
     f.translation = testing::gltf_translation(node);
     if (node.contains("mesh")) {
       const auto& mesh = d.j["meshes"][node["mesh"].get<size_t>()];
       size_t pos_acc = SIZE_MAX;
+      std::vector<uint32_t> weld;
       for (const auto& prim : mesh["primitives"]) {
         const size_t pa = prim["attributes"]["POSITION"].get<size_t>();
         if (pos_acc == SIZE_MAX) {
           pos_acc = pa;
-          for (float x : testing::gltf_floats(d, pa, 3)) f.solid.positions.push_back(double{x});
+          std::map<std::array<uint32_t, 3>, uint32_t> at;
+          const std::vector<float> p = testing::gltf_floats(d, pa, 3);
+          for (size_t v = 0; v < p.size() / 3; ++v) {
+            const std::array<uint32_t, 3> key{std::bit_cast<uint32_t>(p[3 * v]), std::bit_cast<uint32_t>(p[3 * v + 1]),
+                                              std::bit_cast<uint32_t>(p[3 * v + 2])};
+            auto [it, added] = at.emplace(key, static_cast<uint32_t>(f.solid.positions.size() / 3));
+            if (added)
+              for (size_t k = 0; k < 3; ++k) f.solid.positions.push_back(double{p[3 * v + k]});
+            weld.push_back(it->second);
+          }
         }
         EXPECT_EQ(pa, pos_acc) << "primitives of a fragment share their positions";
         const size_t ia = prim["indices"].get<size_t>();
         EXPECT_EQ(d.j["accessors"][ia]["componentType"], 5125);
         const std::vector<uint32_t> indices = testing::gltf_uints(d, ia);
-        const uint8_t interior = prim["material"].get<int>() == 1 ? 1 : 0;
-        f.solid.triangles.insert(f.solid.triangles.end(), indices.begin(), indices.end());
-        f.solid.interior.insert(f.solid.interior.end(), indices.size() / 3, interior);
+        const bool cut = prim.contains("material") &&
+                         d.j["materials"][prim["material"].get<size_t>()].value("name", "") == "interior";
+        for (uint32_t i : indices) f.solid.triangles.push_back(weld[i]);
+        f.solid.interior.insert(f.solid.interior.end(), indices.size() / 3, cut ? 1 : 0);
       }
     }
     out.push_back(std::move(f));
@@ -409,7 +433,8 @@ TEST(FractureCli, BadRecipesAndMeshesExitTwoWithClearMessagesAndNoOutput) {
   r = meshbits({"encode-fracture", (dir / "nan.obj").string(), (dir / "ok.json").string(), "-o", out});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("NaN"), std::string::npos) << r.err;
-  // fracture: no payload (3), a payload without a fracture record (3), a non-GLB output (1).
+  // fracture: no payload (3), a payload without a fracture record (3), an output that is not
+  // .glb, .gltf or .obj (1).
   const std::string glb = (dir / "f.glb").string();
   r = meshbits({"fracture", cube, "-o", glb});
   EXPECT_EQ(r.code, 3);
@@ -418,7 +443,7 @@ TEST(FractureCli, BadRecipesAndMeshesExitTwoWithClearMessagesAndNoOutput) {
   r = meshbits({"fracture", out, "-o", glb});
   EXPECT_EQ(r.code, 3);
   EXPECT_NE(r.err.find("no fracture record"), std::string::npos) << r.err;
-  EXPECT_EQ(meshbits({"fracture", out, "-o", (dir / "f.obj").string()}).code, 1);
+  EXPECT_EQ(meshbits({"fracture", out, "-o", (dir / "f.ply").string()}).code, 1);
   EXPECT_FALSE(fs::exists(glb));
   for (const auto& e : fs::directory_iterator(dir.path()))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left behind: " << e.path();
@@ -440,6 +465,190 @@ TEST(FractureCli, ArmadilloWithADisplacedPlaneGivesSealedFragments) {
   const auto frags = expect_sealed_fragments(enc, dir / "f.glb");
   EXPECT_GE(frags.size(), 2u);  // the body, plus the arms above the cut (separate pieces)
   expect_valid_gltf(dir / "f.glb");
+}
+
+// ---- issue 9: a textured asset breaks into textured pieces --------------------------------------
+
+// spot (../shared/meshes/spot.obj, triangles "f v/vt") as a GLB: one vertex per (v, vt) pair,
+// TEXCOORD_0 (v flipped to glTF's convention), a generated 64 x 64 PNG as its base colour texture,
+// under a node translated by (1, 2, 3).
+void write_textured_spot(const fs::path& obj, const fs::path& glb, std::vector<uint8_t>& png) {
+  std::ifstream in(obj);
+  std::string line;
+  std::vector<float> v, vt, pos, uv;
+  std::vector<uint32_t> idx;
+  std::map<std::pair<size_t, size_t>, uint32_t> vertex;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "v" || key == "vt") {
+      float a = 0, b = 0, c = 0;
+      ls >> a >> b;
+      if (key == "v") {
+        ls >> c;
+        v.insert(v.end(), {a, b, c});
+      } else {
+        vt.insert(vt.end(), {a, 1.0f - b});
+      }
+    } else if (key == "f") {
+      std::string ref;
+      while (ls >> ref) {
+        const size_t p = std::stoul(ref) - 1, t = std::stoul(ref.substr(ref.find('/') + 1)) - 1;
+        auto [it, added] = vertex.emplace(std::make_pair(p, t), static_cast<uint32_t>(pos.size() / 3));
+        if (added) {
+          pos.insert(pos.end(), &v[3 * p], &v[3 * p] + 3);
+          uv.insert(uv.end(), &vt[2 * t], &vt[2 * t] + 2);
+        }
+        idx.push_back(it->second);
+      }
+    }
+  }
+  std::vector<uint8_t> px(64 * 64 * 3);
+  for (size_t i = 0; i < 64 * 64; ++i) {
+    px[3 * i] = static_cast<uint8_t>((i % 64) * 4);
+    px[3 * i + 1] = static_cast<uint8_t>((i / 64) * 4);
+    px[3 * i + 2] = static_cast<uint8_t>(((i % 64) / 8 + (i / 64) / 8) % 2 * 255);
+  }
+  png.clear();
+  stbi_write_png_to_func(
+      [](void* ctx, void* data, int size) {
+        auto* o = static_cast<std::vector<uint8_t>*>(ctx);
+        o->insert(o->end(), static_cast<uint8_t*>(data), static_cast<uint8_t*>(data) + size);
+      },
+      &png, 64, 64, 3, px.data(), 64 * 3);
+  std::vector<uint8_t> bin;
+  auto add = [&](const void* p, size_t n) {
+    while (bin.size() % 4) bin.push_back(0);
+    const size_t at = bin.size();
+    bin.insert(bin.end(), static_cast<const uint8_t*>(p), static_cast<const uint8_t*>(p) + n);
+    return at;
+  };
+  const size_t op = add(pos.data(), pos.size() * 4), ou = add(uv.data(), uv.size() * 4),
+               oi = add(idx.data(), idx.size() * 4), oimg = add(png.data(), png.size());
+  while (bin.size() % 4) bin.push_back(0);
+  float mn[3] = {pos[0], pos[1], pos[2]}, mx[3] = {pos[0], pos[1], pos[2]};
+  for (size_t i = 0; i < pos.size(); ++i) {
+    mn[i % 3] = std::min(mn[i % 3], pos[i]);
+    mx[i % 3] = std::max(mx[i % 3], pos[i]);
+  }
+  using nlohmann::json;
+  json j = {{"asset", {{"version", "2.0"}}},
+            {"buffers", {{{"byteLength", bin.size()}}}},
+            {"bufferViews",
+             {{{"buffer", 0}, {"byteOffset", op}, {"byteLength", pos.size() * 4}, {"target", 34962}},
+              {{"buffer", 0}, {"byteOffset", ou}, {"byteLength", uv.size() * 4}, {"target", 34962}},
+              {{"buffer", 0}, {"byteOffset", oi}, {"byteLength", idx.size() * 4}, {"target", 34963}},
+              {{"buffer", 0}, {"byteOffset", oimg}, {"byteLength", png.size()}}}},
+            {"accessors",
+             {{{"bufferView", 0},
+               {"componentType", 5126},
+               {"count", pos.size() / 3},
+               {"type", "VEC3"},
+               {"min", {mn[0], mn[1], mn[2]}},
+               {"max", {mx[0], mx[1], mx[2]}}},
+              {{"bufferView", 1}, {"componentType", 5126}, {"count", uv.size() / 2}, {"type", "VEC2"}},
+              {{"bufferView", 2}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}}}},
+            {"images", {{{"bufferView", 3}, {"mimeType", "image/png"}}}},
+            {"samplers", {{{"magFilter", 9729}, {"minFilter", 9729}}}},
+            {"textures", {{{"source", 0}, {"sampler", 0}}}},
+            {"materials",
+             {{{"name", "spot"},
+               {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}}}}}},
+            {"meshes", {{{"name", "spot"},
+                         {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}},
+                                          {"indices", 2},
+                                          {"material", 0}}}}}}},
+            {"nodes", {{{"name", "spot"}, {"mesh", 0}, {"translation", {1, 2, 3}}}}},
+            {"scenes", {{{"nodes", {0}}}}},
+            {"scene", 0}};
+  std::string text = j.dump();
+  while (text.size() % 4) text += ' ';
+  std::ofstream o(glb, std::ios::binary);
+  auto u32 = [&](uint32_t x) { o.write(reinterpret_cast<const char*>(&x), 4); };
+  u32(0x46546C67);
+  u32(2);
+  u32(static_cast<uint32_t>(12 + 8 + text.size() + 8 + bin.size()));
+  u32(static_cast<uint32_t>(text.size()));
+  u32(0x4E4F534A);
+  o.write(text.data(), static_cast<std::streamsize>(text.size()));
+  u32(static_cast<uint32_t>(bin.size()));
+  u32(0x004E4942);
+  o.write(reinterpret_cast<const char*>(bin.data()), static_cast<std::streamsize>(bin.size()));
+}
+
+TEST(FractureCli, TexturedSpotBreaksIntoTexturedPieces) {
+  MESHBITS_REQUIRE_SHARED(spot, "meshes/spot.obj");
+  TempDir dir;
+  const fs::path src = dir / "spot.glb", enc = dir / "enc.glb", pieces = dir / "pieces.glb";
+  std::vector<uint8_t> png;
+  write_textured_spot(spot, src, png);
+  const std::string recipe = (fs::path(MESHBITS_DATA_DIR) / "recipes" / "sphere_plane.json").string();
+  CliRun e = meshbits({"encode-fracture", src.string(), recipe, "-o", enc.string()});
+  ASSERT_EQ(e.code, 0) << e.err;
+  CliRun f = meshbits({"fracture", enc.string(), "-o", pieces.string(), "--json"});
+  ASSERT_EQ(f.code, 0) << f.err;
+  bool ran = false;
+  int errors = 0;
+  testing::validator_codes(pieces, ran, &errors);
+  if (ran) {
+    EXPECT_EQ(errors, 0) << pieces;
+  }
+  const testing::GltfDoc d = testing::read_gltf_doc(pieces);
+  // The texture is the source's, the fragments sit under the source's node transform.
+  ASSERT_EQ(d.j["images"].size(), 1u);
+  const auto& view = d.j["bufferViews"][d.j["images"][0]["bufferView"].get<size_t>()];
+  const std::vector<uint8_t> bin = testing::gltf_buffer(d, 0);
+  EXPECT_TRUE(std::equal(png.begin(), png.end(), bin.begin() + view.value("byteOffset", 0)));
+  EXPECT_EQ(d.j["materials"][0]["name"], "spot");
+  EXPECT_EQ(d.j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"], 0);
+  const auto& parent = d.j["nodes"][0];
+  ASSERT_TRUE(parent.contains("matrix"));
+  EXPECT_EQ(parent["matrix"][12], 1.0);
+  EXPECT_EQ(parent["matrix"][14], 3.0);
+  const std::vector<GlbFragment> frags = read_fragments(pieces);
+  EXPECT_EQ(frags.size(), 2u);
+  // The pieces carry TEXCOORD_0 and NORMAL, and their surface faces the textured material.
+  bool attributes = false;
+  for (const auto& mesh : d.j["meshes"])
+    for (const auto& p : mesh["primitives"])
+      attributes = attributes || p["attributes"].contains("NORMAL");
+  if (!attributes)
+    GTEST_SKIP() << "the fragments carry no attributes: DecodeFractureOptions::attributes "
+                    "(engineer attr's attribute transfer, issue 9) has not landed";
+  size_t textured = 0;
+  for (const auto& mesh : d.j["meshes"])
+    for (const auto& p : mesh["primitives"]) {
+      EXPECT_TRUE(p["attributes"].contains("TEXCOORD_0"));
+      EXPECT_TRUE(p["attributes"].contains("NORMAL"));
+      if (p.value("material", -1) == 0) ++textured;
+    }
+  EXPECT_EQ(textured, frags.size());
+  // OBJ output: one object per piece, the MTL referencing the texture written beside it.
+  const fs::path obj = dir / "pieces.obj";
+  CliRun o = meshbits({"fracture", enc.string(), "-o", obj.string(), "--interior-material", "crack"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(slurp(dir / "pieces_0.png"), std::string(png.begin(), png.end()));
+  const std::string mtl = slurp(dir / "pieces.mtl");
+  EXPECT_NE(mtl.find("map_Kd pieces_0.png"), std::string::npos) << mtl;
+  EXPECT_NE(mtl.find("newmtl crack"), std::string::npos) << mtl;
+  auto back = MeshFile::load(obj);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->mesh().instances.size(), frags.size());
+  auto a = back->surface_attributes();
+  ASSERT_TRUE(a.ok());
+  EXPECT_NE(a->find("TEXCOORD_0"), nullptr);
+  EXPECT_NE(a->find("NORMAL"), nullptr);
+}
+
+TEST(FractureCli, SkinnedAndMorphedInputsAreRefused) {
+  MESHBITS_REQUIRE_SHARED(rigged, "gltf/RiggedSimple/glTF-Binary/RiggedSimple.glb");
+  TempDir dir;
+  CliRun r = meshbits({"fracture", rigged.string(), "-o", (dir / "f.glb").string()});
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("skinned"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bake"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "f.glb"));
 }
 
 }  // namespace

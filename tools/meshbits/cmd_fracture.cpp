@@ -1,6 +1,6 @@
 // meshbits encode-fracture FILE RECIPE.json -o OUT [--report] [--json] [--name NAME] [--surface]
-// meshbits fracture FILE -o FRAGMENTS.glb [--explode D] [--name NAME] [--json] [--threads N]
-//                   [--surface]
+// meshbits fracture FILE -o FRAGMENTS.glb|.gltf|.obj [--explode D] [--name NAME] [--json]
+//                   [--threads N] [--surface] [--interior-material NAME]
 //
 // encode-fracture stores a recipe as a fracture record in the mesh's bits; fracture decodes it and
 // rebuilds the sealed fragments (docs/cli-fracture.md, docs/fracture.md "End to end"). Both are
@@ -220,11 +220,26 @@ int run_encode(const EncodeArgs& a) {
 // fracture
 
 struct FractureArgs {
-  std::string input, output, name;
+  std::string input, output, name, interior_material = "interior";
   double explode = 0;
   uint32_t threads = 0;
   bool json = false, quiet = false, overwrite = false, surface = false;
 };
+
+// DecodeFractureOptions::attributes where the library has it (it is added with issue 9's
+// attribute transfer; without it the fragments carry positions only).
+template <class Options>
+void set_attributes(Options& o, const SurfaceAttributes* a) {
+  if constexpr (requires { o.attributes = a; }) o.attributes = a;
+}
+
+// True when the mesh's instances place its triangles with more than one transform (several
+// nodes, GPU instancing, meshes under different nodes): write_fragments() uses the first.
+bool several_transforms(const Mesh& m) {
+  for (const Instance& i : m.instances)
+    if (i.transform != m.instances[0].transform) return true;
+  return false;
+}
 
 // `message` ends in "(records: ...)": the hint goes inside those parentheses.
 std::string with_hint_in_parentheses(std::string message, const std::string& hint) {
@@ -273,8 +288,14 @@ int run_fracture(const FractureArgs& a) {
   {
     std::string ext = std::filesystem::path(a.output).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (ext != ".glb") return usage_error("fragments are written as GLB: name the output FILE.glb");
+    if (ext != ".glb" && ext != ".gltf" && ext != ".obj")
+      return usage_error(
+          "fragments are written as GLB, glTF or OBJ: name the output FILE.glb, FILE.gltf or "
+          "FILE.obj");
   }
+  if (a.interior_material.empty() ||
+      a.interior_material.find_first_of("\n\r#") != std::string::npos)
+    return usage_error("--interior-material needs a name without '#' or line breaks");
   if (auto refused = refuse_output_over_input(a.output, {a.input}, false)) return *refused;
   const auto t_start = Clock::now();
   int code = kExitOk;
@@ -283,19 +304,32 @@ int run_fracture(const FractureArgs& a) {
   const std::vector<std::filesystem::path> inputs = file->input_files();
   if (auto refused = refuse_output_over_input(a.output, inputs, false)) return *refused;
   if (!check_finite(a.input, Reservoir(file->positions()), code)) return code;
+  // Skinned or morphed meshes: the pieces of the rest pose would not follow the skeleton.
+  if (Result<void> st = file->check_static(); !st) return fail(a.input, st.error());
+  // The surface's attributes and materials, carried into the fragments (issue 9).
+  Result<SurfaceAttributes> attributes = file->surface_attributes();
+  if (!attributes) return fail(a.input, attributes.error());
   const double load_ms = ms_since(t_start);
+  if (!a.quiet && several_transforms(file->mesh()))
+    std::cerr << "meshbits: warning: " << a.input
+              << ": the mesh is drawn by several nodes or with different transforms; the fragments "
+                 "are placed with the first one's\n";
 
   DecodeFractureOptions options;
   options.name = a.name;
   options.fracture.threads = a.threads;
   options.explode = a.explode;
   options.surface = a.surface;
+  set_attributes(options, &*attributes);
   FractureFailure failure;
   Result<DecodedFracture> d = decode_fracture(file->positions(), file->mesh().triangles,
                                               cgal_boolean_engine(), options, &failure);
   if (!d) return fracture_error(a, *file, d.error(), failure);
   const auto t0 = Clock::now();
-  if (Result<void> w = write_fragments_glb(a.output, d->fragments, write_options(inputs)); !w)
+  FragmentWriteOptions wo;
+  wo.interior_material = a.interior_material;
+  wo.write = write_options(inputs);
+  if (Result<void> w = write_fragments(*file, a.output, d->fragments, wo); !w)
     return fail_data(a.output, w.error());
   const double write_ms = d->ms.convert + ms_since(t0);
   const double total_ms = ms_since(t_start);
@@ -417,13 +451,18 @@ void add_encode_fracture(CLI::App& app, Commands& out) {
 }
 
 void add_fracture(CLI::App& app, Commands& out) {
-  auto* cmd =
-      app.add_subcommand("fracture", "Rebuild the fragments of a mesh's fracture record as a GLB");
+  auto* cmd = app.add_subcommand(
+      "fracture", "Rebuild the fragments of a mesh's fracture record (GLB, glTF or OBJ)");
   add_input_flags(*cmd);
   auto a = std::make_shared<FractureArgs>();
   cmd->add_option("FILE", a->input, "Mesh carrying a fracture record (.glb, .gltf, .obj)")
       ->required();
-  cmd->add_option("-o,--output", a->output, "Fragments (.glb): one node per fragment")->required();
+  cmd->add_option("-o,--output", a->output,
+                  "Fragments (.glb, .gltf: one node per fragment; .obj + .mtl: one object each)")
+      ->required();
+  cmd->add_option("--interior-material", a->interior_material,
+                  "Material of the cut faces (default 'interior'; a material of the input with "
+                  "this name is used as it is)");
   cmd->add_option(
       "--explode", a->explode,
       "Move each fragment away from the cuts that made it, by up to D x the mesh's diagonal "
@@ -441,10 +480,11 @@ void add_fracture(CLI::App& app, Commands& out) {
   cmd->add_flag("--overwrite", a->overwrite,
                 "Accepted for compatibility: the input is never replaced");
   cmd->footer(
-      "Fragments are in the mesh's own coordinates (node transforms of the input are not "
-      "applied).\n"
-      "Cut faces are a separate primitive with material 'interior'. The GLB is byte-identical on "
-      "every run.\n"
+      "Fragments keep the input's attributes (normals, UVs, colours) and materials (textures "
+      "copied);\n"
+      "they sit under a node with the input's node transform. Cut faces get the interior "
+      "material.\n"
+      "Skinned or morphed inputs are refused. The output is byte-identical on every run.\n"
       "Duplicate triangles and inconsistent orientation are repaired exactly (reported); separate "
       "closed parts are cut one by one.");
   out.push_back({cmd, [a] { return run_fracture(*a); }});

@@ -137,7 +137,8 @@ class MeshFile {
   //   A primitive that lacks a channel another primitive has gets a default: NORMAL the
   //   triangle's face normal (unit, in the mesh's frame), TANGENT (1, 0, 0, 1), TEXCOORD (0, 0),
   //   COLOR (1, 1, 1, 1), others 0. A channel with fewer components in one primitive than in
-  //   another is padded the same way (0, and 1 for a 4th component).
+  //   another is padded with the default's components. Attributes of a Draco-compressed primitive
+  //   other than POSITION are not decoded: they get the defaults.
   // OBJ: `vt` (u, v as written; TEXCOORD_0, with v flipped to glTF's 1 - v) and `vn` (NORMAL, as
   //   written) of the face corners; materials from `usemtl` (index into materials(), which lists
   //   the MTL's materials in file order, then names used but not found). Corners without vt/vn
@@ -262,25 +263,42 @@ struct FragmentWriteOptions {
 };
 
 // Write fragments of `source` (decode_fracture(), FragmentMesh in core/mesh.hpp) to `out`, in the
-// format of its extension (.glb, .gltf, .obj; any source format to any of these).
-// glTF/GLB: one node + mesh per fragment (named, translated by `offset`), one primitive per
-//   material used (surface faces keep the source's material index, cut faces get the interior
-//   material), every FragmentMesh::attributes channel as a float accessor (NORMAL, TANGENT,
-//   TEXCOORD_n, COLOR_n by name; other names as _NAME). The source's materials, textures,
-//   samplers and images are copied into the output (GLB: images embedded in the BIN chunk;
-//   .gltf: a data uri or, for an image file of a .gltf source, a uri to the original file,
-//   relative to `out`). The fragment nodes are children of one node "<source stem>" that carries
-//   the transform of the source's first instance (Mesh::instances[0]), so the pieces sit where the
-//   mesh was; with several instances only the first is used (the fracture is of the mesh, not of
-//   each copy). Passes the Khronos glTF-Validator. .gltf: one file, buffers as a data uri.
-// OBJ: one `o` per fragment (vertices + offset, in the source's frame, without the node
-//   transform), `vt`/`vn` from TEXCOORD_0/NORMAL, `usemtl` per material run, and `<out stem>.mtl`
-//   beside it (mtllib) with Kd/d of each material and map_Kd naming the source's texture file
-//   (relative to `out`; embedded glTF images are written as `<out stem>_<i>.png`). No file that
-//   exists is replaced unless options.write.replace_existing (the extra files: never, unless the
-//   same output is written again); all files appear together or none (write_files_atomically).
-// Errors: kInvalidArgument (sizes that do not match, an index out of range, non-finite values, an
-// unknown extension, a target that is an input), kIoError. Cost: O(total size + images).
+// format of its extension (.glb, .gltf, .obj; any source format to any of these). A triangle's
+// material is FragmentMesh::materials[t] (a source material index, kNoMaterial, or
+// kInteriorMaterial), or, when materials is empty, interior[t] ? interior : default.
+// glTF/GLB: the scene has one node named `<source stem>` carrying the transform of the source's
+//   first instance (Mesh::instances[0]; no matrix when it is the identity), so the pieces sit
+//   where the mesh was; with several instances (copies, or meshes under different nodes) only the
+//   first one's transform is used (the fracture is of the mesh in its own frame). Its children:
+//   one node + mesh per fragment (named, translated by `offset`), one primitive per material
+//   (source materials ascending, then the default material, then the interior one), all sharing
+//   the fragment's POSITION and attribute accessors. Every FragmentMesh::attributes channel is a
+//   float accessor: NORMAL (VEC3), TANGENT (VEC4), TEXCOORD_n (VEC2), COLOR_n (VEC3/VEC4) under
+//   their names, anything else (or a known name with other components) as `_NAME`. NORMAL and
+//   TANGENT xyz are renormalised (a zero vector becomes (0, 0, 1) / (1, 0, 0)), TANGENT w is +-1,
+//   COLOR is clamped to [0, 1]. A material whose textures sample a TEXCOORD_n the fragment lacks
+//   gets a (0, 0) TEXCOORD_n (the surface_attributes() default). The source's materials,
+//   textures, samplers and images are copied as they are (their material/texture extensions
+//   declared); every image is embedded (GLB: a buffer view; .gltf: a data uri, and the buffer too:
+//   one self-contained file). The interior material: the source's material named
+//   options.interior_material, else a new one of that name (reddish grey, rough) added last.
+//   Passes the Khronos glTF-Validator.
+// OBJ: `mtllib <out stem>.mtl`, one `o` per fragment with its vertices + offset (in the mesh's
+//   frame: OBJ has no node transform), `vt` from TEXCOORD_0 (v written as 1 - v) and `vn` from
+//   NORMAL (renormalised) when the fragment has them, `usemtl` per run of triangles of one
+//   material, faces v/vt/vn. The MTL has Kd and d of each source material (glTF: base colour
+//   factor; names made unique, `material_<i>` for an unnamed one), map_Kd for a base colour
+//   texture (a path relative to `out` to the source's texture file, or, for an image embedded
+//   in a glTF source, `<out stem>_<i>.png|.jpg` written beside `out`), the interior material
+//   and `default` when used.
+// Writes: every file at once or none (a failure leaves nothing). `out` follows
+// options.write.replace_existing; the MTL and images beside it never replace an existing file,
+// except when `out` exists and may be replaced (a re-run of the same output). The source's files
+// and options.write.protect are always refused.
+// Errors: kInvalidArgument (sizes that do not match, an index or material out of range,
+// non-finite values, a repeated or empty attribute name, an unknown extension, a refused target),
+// kParseError / kUnsupported / kIoError (a source image that cannot be read: the pieces copy it),
+// kIoError (writing). Cost: O(total size + images); the output is built in memory.
 Result<void> write_fragments(const MeshFile& source, const std::filesystem::path& out,
                              const std::vector<FragmentMesh>& fragments,
                              const FragmentWriteOptions& options = {});

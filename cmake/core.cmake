@@ -21,6 +21,13 @@ if(MESHBITS_BUILD_TESTS)
     cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE meshbits_testing meshbits_warnings ${ARG_LIBS})
+    if(MESHBITS_SANITIZE)
+      # The sanitizer build compiles the test programs' own files at -O0 (the libraries and the
+      # CLI keep the preset's -O1), still fully instrumented: ASan+UBSan code for every gtest
+      # assertion made them half of the CI's ASan build; -O0 compiles them in 62% of the CPU
+      # time (core_test + redundancy_test: 105 -> 65 CPU-s) for ~2.5x their own run time (6 s).
+      target_compile_options(${name} PRIVATE -O0)
+    endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()
 

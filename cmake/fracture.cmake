@@ -51,8 +51,17 @@ if(MESHBITS_WITH_CGAL)
                         PRIVATE meshbits_warnings CGAL::CGAL)
   # GCC 12 reports -Wmaybe-uninitialized false positives inside CGAL/STL templates instantiated in
   # this TU under the sanitizer build; CGAL's headers are not ours to change.
+  set(_meshbits_cgal_options -Wno-maybe-uninitialized)
+  if(MESHBITS_SANITIZE)
+    # This TU is CGAL's templates around ~300 lines of ours: in the sanitizer build it keeps ASan
+    # (every access of its own, and the inline functions of our headers it may supply to the
+    # link, stay checked) but not UBSan, which was 40% of its compile time (116 -> 69 CPU-s) and
+    # 22% of the CGAL tests' run time (fracture_test 16.7 -> 13.0 CPU-s). Every other TU keeps
+    # both sanitizers.
+    list(APPEND _meshbits_cgal_options -fno-sanitize=undefined)
+  endif()
   set_source_files_properties(src/fracture/copyleft/boolean_cgal.cpp PROPERTIES
-    COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+    COMPILE_OPTIONS "${_meshbits_cgal_options}")
 endif()
 
 # Writes the small generated meshes committed in data/meshes/ (run from the source root).

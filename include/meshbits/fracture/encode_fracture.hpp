@@ -199,7 +199,8 @@ struct DecodedFracture {
 // the input check is the one above), fracture_surface() for a surface part (options.surface),
 // each part's fragments in order, then each fragment as a FragmentMesh: float32 positions (fracture() rounds
 // them), interior flags (1 = cut face), name "fragment_" + index zero-padded to at least 3
-// digits, offset by options.explode. Volumes are computed from the same origin (the mesh's box
+// digits, offset by options.explode; with options.attributes, its attributes and materials
+// (FragmentAttributeTransfer, its vertices split). Volumes are computed from the same origin (the mesh's box
 // centre), so they add up to input_volume up to double rounding (relative ~1e-9).
 // Guarantees are fracture()'s for every fragment of a solid part: closed, outward-oriented and
 // self-intersection free (fragments of different parts may intersect each other, as the parts

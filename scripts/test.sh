@@ -1,32 +1,46 @@
 #!/usr/bin/env bash
-# One command that runs the whole test suite: the release build, the ASan+UBSan build, the build
-# without CGAL, the installed package and its examples, then short fuzzer runs.
+# One command that runs the whole test suite: the release build, the ASan+UBSan build, then side by
+# side the build without CGAL, the installed package and its examples, and the web tests, then
+# short fuzzer runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
 ctest --preset release -j "$jobs"
 ctest --preset asan -j "$jobs"
+# The three steps below share no files and leave cores idle (CMake configures, installs, links,
+# Node and Chromium waiting on each other): the package test and the web tests run in the
+# background beside the build without CGAL; their output follows once all three are done.
+# beside NAME COMMAND...: runs COMMAND in the background, its output kept for `joined NAME`.
+declare -A bg_pid bg_log
+beside() {
+  local name=$1
+  shift
+  bg_log[$name]=$(mktemp)
+  "$@" >"${bg_log[$name]}" 2>&1 &
+  bg_pid[$name]=$!
+}
+# joined NAME: waits for it, prints its output, returns its status.
+joined() {
+  local status=0
+  wait "${bg_pid[$1]}" || status=$?
+  cat "${bg_log[$1]}"
+  rm -f "${bg_log[$1]}"
+  return "$status"
+}
 # The package as a consumer sees it: the examples built against an installed prefix, through
 # pkg-config and through add_subdirectory, and a core-only consumer that needs no heavy dependency.
-# It shares no files with the build without CGAL and is mostly single-threaded (install, CMake
-# configures, links), so it runs beside it; its output follows once both are done.
-package_log=$(mktemp)
-JOBS=$jobs scripts/test_package.sh build/release >"$package_log" 2>&1 &
-package_pid=$!
+beside package env JOBS="$jobs" scripts/test_package.sh build/release
+# The WebAssembly module and its JS API in Node (bit-exact against the CLI and the native library),
+# the three.js helpers and the demo in headless Chromium (docs/web.md).
+beside web scripts/test_web.sh
 # The licence fence: everything but the CGAL engine configures, builds and passes its tests with
 # MESHBITS_WITH_CGAL=OFF and CGAL hidden from find_package (the fracture pipeline on the plane test
 # engine among them).
-nocgal_status=0
-MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal || nocgal_status=$?
-package_status=0
-wait "$package_pid" || package_status=$?
-cat "$package_log"
-rm -f "$package_log"
-if [ "$nocgal_status" -ne 0 ]; then exit "$nocgal_status"; fi
-if [ "$package_status" -ne 0 ]; then exit "$package_status"; fi
-# The WebAssembly module and its JS API in Node (bit-exact against the CLI and the native library),
-# the three.js helpers and the demo in headless Chromium (docs/web.md).
-scripts/test_web.sh
+status=0
+MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal || status=$?
+joined package || status=$((status ? status : $?))
+joined web || status=$((status ? status : $?))
+if [ "$status" -ne 0 ]; then exit "$status"; fi
 # Short libFuzzer runs of every decoder and reader (crashes, over-reads, UB, round-trip
 # violations): 12 s of one core each, from the seeds meshbits_fuzz_seeds writes from data/ and the
 # saved reproducers of fixed crashes in fuzz/regressions/<target>/ (run first, so a regression

@@ -229,11 +229,18 @@ V3 closest_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c,
 struct Reference {
   const Input& in;
   std::vector<std::array<V3, 3>> tri;
+  std::vector<std::array<V3, 2>> box;  // per triangle, grown by 1e-3 (the search radius)
   explicit Reference(const Input& input) : in(input) {
     const size_t nt = in.mesh.triangles.size() / 3;
     tri.resize(nt);
-    for (size_t t = 0; t < nt; ++t)
+    box.resize(nt);
+    for (size_t t = 0; t < nt; ++t) {
       for (int k = 0; k < 3; ++k) tri[t][k] = mesh_vertex(in.mesh, in.mesh.triangles[3 * t + k]);
+      for (int a = 0; a < 3; ++a) {
+        box[t][0][a] = std::min({tri[t][0][a], tri[t][1][a], tri[t][2][a]}) - 1e-3;
+        box[t][1][a] = std::max({tri[t][0][a], tri[t][1][a], tri[t][2][a]}) + 1e-3;
+      }
+    }
   }
   // Input triangles within `slack` of the nearest to the face's centroid.
   std::vector<size_t> sources(const std::array<V3, 3>& face, double slack) const {
@@ -242,6 +249,9 @@ struct Reference {
                (face[0][2] + face[1][2] + face[2][2]) / 3};
     std::vector<std::pair<double, size_t>> d;
     for (size_t t = 0; t < tri.size(); ++t) {
+      if (c[0] < box[t][0][0] || c[0] > box[t][1][0] || c[1] < box[t][0][1] ||
+          c[1] > box[t][1][1] || c[2] < box[t][0][2] || c[2] > box[t][1][2])
+        continue;  // farther than 1e-3
       std::array<double, 3> b;
       const V3 q = closest_on_triangle(c, tri[t][0], tri[t][1], tri[t][2], b);
       const double dist = len(sub(q, c));

@@ -799,14 +799,22 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
   };
   // The triangle whose three vertices (by exact position) are those of face t, else UINT32_MAX.
   using Map = std::unordered_map<std::array<uint32_t, 3>, uint32_t, BitsHash>;
-  auto exact = [&](const Map& vertex_of, const Map& triangle_of, size_t t) {
+  // Each fragment vertex's input and cutter vertex number, looked up once (kUnknown: not yet).
+  constexpr uint32_t kUnknown = UINT32_MAX - 1, kNone = UINT32_MAX;
+  std::vector<uint32_t> input_id(nv, kUnknown), cutter_id(nv, kUnknown);
+  auto exact = [&](const Map& vertex_of, const Map& triangle_of, std::vector<uint32_t>& id_of,
+                   size_t t) {
     std::array<uint32_t, 3> ids{};
     for (int k = 0; k < 3; ++k) {
-      const float* q = &fragment.positions[3 * size_t{fragment.triangles[3 * t + k]}];
-      auto it = vertex_of.find(
-          {bit_cast<uint32_t>(q[0]), bit_cast<uint32_t>(q[1]), bit_cast<uint32_t>(q[2])});
-      if (it == vertex_of.end()) return UINT32_MAX;
-      ids[k] = it->second;
+      const uint32_t v = fragment.triangles[3 * t + k];
+      if (id_of[v] == kUnknown) {
+        const float* q = &fragment.positions[3 * size_t{v}];
+        auto it = vertex_of.find(
+            {bit_cast<uint32_t>(q[0]), bit_cast<uint32_t>(q[1]), bit_cast<uint32_t>(q[2])});
+        id_of[v] = it == vertex_of.end() ? kNone : it->second;
+      }
+      if (id_of[v] == kNone) return UINT32_MAX;
+      ids[k] = id_of[v];
     }
     auto it = triangle_of.find(sorted(ids));
     return it == triangle_of.end() ? UINT32_MAX : it->second;
@@ -822,7 +830,7 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
     const bool interior = !fragment.interior.empty() && fragment.interior[t] != 0;
     float* out = &tuples[3 * t * C];
     if (!interior) {
-      uint32_t s = exact(m.vertex_of, m.triangle_of, t);  // an uncut input triangle
+      uint32_t s = exact(m.vertex_of, m.triangle_of, input_id, t);  // an uncut input triangle
       if (s == UINT32_MAX) s = nearest(m.tris, m.valid, m.boxes, m.grid, face, m.eps, true);
       materials[t] = m.materials.empty() ? kNoMaterial : m.materials[s];
       const Tri& src = m.tris[s];
@@ -854,7 +862,8 @@ Result<void> FragmentAttributeTransfer::apply(FragmentMesh& fragment) const {
     materials[t] = kInteriorMaterial;
     // The cutter triangle the face lies on (none without cutters: the face's own plane, mapped by
     // the box projection in mesh axes).
-    uint32_t s = exact(m.cutter_vertex_of, m.cutter_triangle_of, t);  // a whole cutter triangle
+    uint32_t s =
+        exact(m.cutter_vertex_of, m.cutter_triangle_of, cutter_id, t);  // a whole cutter triangle
     if (s == UINT32_MAX && !m.cutter_tris.empty())
       s = nearest(m.cutter_tris, m.cutter_valid, m.cutter_boxes, m.cutter_grid, face, m.eps, false);
     const bool found = s != UINT32_MAX;

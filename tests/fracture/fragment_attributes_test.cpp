@@ -173,10 +173,13 @@ Recipe recipe_named(const std::string& name) {
 
 // Encodes `recipe` into in.mesh and decodes it with the attributes.
 DecodedFracture fracture_with(Input& in, const Recipe& recipe, uint32_t threads = 0,
-                              bool with_attributes = true) {
-  Result<EncodeFractureReport> enc = encode_fracture(ref(in.mesh), recipe, engine());
+                              bool with_attributes = true, bool surface = false) {
+  EncodeFractureOptions eo;
+  eo.surface = surface;
+  Result<EncodeFractureReport> enc = encode_fracture(ref(in.mesh), recipe, engine(), eo);
   EXPECT_TRUE(enc.ok()) << message_of(enc.error());
   DecodeFractureOptions o;
+  o.surface = surface;
   o.fracture.threads = threads;
   if (threads == 2) o.fracture.parallel_min_triangles = 0;  // force the parallel paths
   if (with_attributes) o.attributes = &in.attributes;
@@ -698,6 +701,27 @@ TEST(FragmentAttributes, DisplacedPlane_InteriorSmoothAndSplitAtTheRim) {
     EXPECT_EQ(split, 0u) << f.name;
   }
   EXPECT_GT(smooth, 100u);
+  expect_unit_normals(d);
+}
+
+// Surface mode (an open mesh: the sphere without its north cap): the open pieces carry the
+// attributes the same way (no interior faces).
+TEST(FragmentAttributes, OpenSurface_PiecesCarryTheAttributes) {
+  Input in = textured_sphere(48, 24);
+  const size_t drop = 48;  // the north cap's fan
+  in.mesh.triangles.erase(in.mesh.triangles.begin(), in.mesh.triangles.begin() + 3 * drop);
+  in.mesh.instances[0].triangle_count -= static_cast<uint32_t>(drop);
+  in.attributes.materials.erase(in.attributes.materials.begin(),
+                                in.attributes.materials.begin() + drop);
+  for (AttributeChannel& c : in.attributes.channels)
+    c.values.erase(c.values.begin(),
+                   c.values.begin() + static_cast<ptrdiff_t>(3 * drop * c.components));
+  const DecodedFracture d = fracture_with(in, plane_recipe(kTiltedPlane), 0, true, true);
+  ASSERT_EQ(d.fragments.size(), 2u);
+  EXPECT_EQ(d.sealed, (std::vector<uint8_t>{0, 0}));
+  size_t checked = 0;
+  expect_surface_matches_input(d, in, checked);
+  EXPECT_GT(checked, 2000u);
   expect_unit_normals(d);
 }
 

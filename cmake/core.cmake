@@ -18,9 +18,17 @@ if(MESHBITS_BUILD_TESTS)
 
   # meshbits_add_test(NAME SOURCES... [LIBS libs...]): one GoogleTest executable, tests discovered.
   function(meshbits_add_test name)
-    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+    cmake_parse_arguments(ARG "UNITY" "" "SOURCES;LIBS" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE meshbits_testing meshbits_warnings ${ARG_LIBS})
+    if(MESHBITS_SANITIZE AND ARG_UNITY)
+      # UNITY: in the sanitizer build the program's files compile as one TU, which instantiates
+      # gtest's and the core's templates once (core_test: 7 TUs 47 CPU-s, one 17 CPU-s). Only
+      # there: in the release build each file keeps its own TU, which ccache shares with the
+      # build without CGAL. The files of a UNITY program must not clash in their anonymous
+      # namespaces.
+      set_target_properties(${name} PROPERTIES UNITY_BUILD ON)
+    endif()
     if(MESHBITS_SANITIZE)
       # The sanitizer build compiles the test programs' own files at -O0 (the libraries and the
       # CLI keep the preset's -O1), still fully instrumented: ASan+UBSan code for every gtest
@@ -46,12 +54,12 @@ if(MESHBITS_BUILD_TESTS)
       MESHBITS_GLTF_VALIDATOR="${PROJECT_SOURCE_DIR}/tests/validator/validate.mjs")
   endfunction()
 
-  meshbits_add_test(core_test SOURCES
+  meshbits_add_test(core_test UNITY SOURCES
     tests/core/bitstream_test.cpp tests/core/reservoir_test.cpp tests/core/container_test.cpp
     tests/core/float_rounding_test.cpp tests/core/slot_kernels_test.cpp
     tests/core/records_test.cpp tests/core/inspect_test.cpp)
   # Reed-Solomon and the redundant layout (core/reed_solomon.hpp, core/redundancy.hpp).
-  meshbits_add_test(redundancy_test SOURCES tests/core/redundancy_rs_test.cpp
+  meshbits_add_test(redundancy_test UNITY SOURCES tests/core/redundancy_rs_test.cpp
     tests/core/redundancy_test.cpp)
   # include/meshbits/meshbits.hpp compiles and works with nothing but the header-only core linked.
   meshbits_add_test(meshbits_header_test SOURCES tests/core/meshbits_header_test.cpp)

@@ -72,7 +72,7 @@ if(PROJECT_IS_TOP_LEVEL)
 endif()
 
 if(MESHBITS_BUILD_TESTS)
-  meshbits_add_test(recipe_test SOURCES
+  meshbits_add_test(recipe_test UNITY SOURCES
     tests/fracture/noise_test.cpp tests/fracture/recipe_test.cpp tests/fracture/fracture_record_test.cpp
     LIBS meshbits_fracture)
   # The fragment pipeline through the BooleanEngine interface, on the limited test engine of

@@ -588,27 +588,33 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
         o += '\n';
       }
     }
-    int64_t current = std::numeric_limits<int64_t>::min();
+    // Faces grouped by material (source materials ascending, then the default, then interior).
+    std::map<int64_t, std::vector<size_t>> groups;
     for (size_t t = 0; t < fm.triangle_count(); ++t) {
       const int32_t mat = material_of(fm, t);
-      if (mat != current) {
-        current = mat;
-        if (mat == kInteriorMaterial)
-          o += "usemtl " + interior_name + "\n";
-        else if (mat >= 0)
-          o += "usemtl " + names[static_cast<size_t>(mat)] + "\n";
-        else
-          o += "usemtl default\n";
+      groups[mat == kInteriorMaterial ? std::numeric_limits<int64_t>::max()
+             : mat == kNoMaterial     ? std::numeric_limits<int64_t>::max() - 1
+                                      : mat]
+          .push_back(t);
+    }
+    for (const auto& [key, tris] : groups) {
+      if (key == std::numeric_limits<int64_t>::max())
+        o += "usemtl " + interior_name + "\n";
+      else if (key == std::numeric_limits<int64_t>::max() - 1)
+        o += "usemtl default\n";
+      else
+        o += "usemtl " + names[static_cast<size_t>(key)] + "\n";
+      for (size_t t : tris) {
+        o += "f";
+        for (size_t k = 0; k < 3; ++k) {
+          const size_t v = fm.triangles[3 * t + k];
+          o += ' ' + std::to_string(base_v + v + 1);
+          if (uv || normal) o += '/';
+          if (uv) o += std::to_string(base_vt + v + 1);
+          if (normal) o += '/' + std::to_string(base_vn + v + 1);
+        }
+        o += '\n';
       }
-      o += "f";
-      for (size_t k = 0; k < 3; ++k) {
-        const size_t v = fm.triangles[3 * t + k];
-        o += ' ' + std::to_string(base_v + v + 1);
-        if (uv || normal) o += '/';
-        if (uv) o += std::to_string(base_vt + v + 1);
-        if (normal) o += '/' + std::to_string(base_vn + v + 1);
-      }
-      o += '\n';
     }
     base_v += nv;
     if (uv) base_vt += nv;

@@ -679,9 +679,11 @@ TEST(WriteFragments, ObjAndMtlParseBack) {
   ASSERT_TRUE(a) << a.error().message;
   const AttributeChannel* uv = a->find("TEXCOORD_0");
   ASSERT_NE(uv, nullptr);
+  // Faces are grouped by material: skin (triangle 0), plain (2), then interior (1).
+  const size_t order[3] = {0, 2, 1};
   for (size_t t = 0; t < 3; ++t)
     for (size_t k = 0; k < 3; ++k) {
-      const uint32_t v = frags[0].triangles[3 * t + k];
+      const uint32_t v = frags[0].triangles[3 * order[t] + k];
       EXPECT_FLOAT_EQ(uv->values[(3 * t + k) * 2], frags[0].attributes[1].values[2 * v]);
       EXPECT_FLOAT_EQ(uv->values[(3 * t + k) * 2 + 1], frags[0].attributes[1].values[2 * v + 1]);
     }
@@ -689,7 +691,8 @@ TEST(WriteFragments, ObjAndMtlParseBack) {
   ASSERT_TRUE(mats);
   ASSERT_EQ(mats->size(), 3u);
   EXPECT_EQ((*mats)[a->materials[0]].name, "skin");
-  EXPECT_EQ((*mats)[a->materials[1]].name, "interior");
+  EXPECT_EQ((*mats)[a->materials[1]].name, "plain");
+  EXPECT_EQ((*mats)[a->materials[2]].name, "interior");
   EXPECT_EQ((*mats)[a->materials[0]].rgba, pixels_of(4, 2, 3));
   // The same output again replaces its own files.
   EXPECT_TRUE(write_fragments(*file, out, frags));

@@ -19,6 +19,7 @@
 #include "meshbits/core/payload.hpp"
 #include "testing/generate/primitives.hpp"
 #include "testing/point_meshes.hpp"
+#include "testing/previous_default.hpp"
 
 namespace meshbits {
 namespace {
@@ -485,7 +486,10 @@ TEST(AoRecord, DocumentedExampleBytes) {
     }
   }
   const Reservoir res(xyz);
-  const Layout lay = res.layout(res.default_settings());
+  // The documented example is at tolerance 2^-14 (docs/format.md section 9: the default before
+  // session 6; today's default holds only 72 bits here).
+  const ReservoirSettings settings = testing::previous_default_settings(res.stats());
+  const Layout lay = res.layout(settings);
   ASSERT_EQ(lay.group_count(), 8u);
   EXPECT_EQ(lay.capacity_bits, 240u);
   AoRecord r;
@@ -493,7 +497,7 @@ TEST(AoRecord, DocumentedExampleBytes) {
   EXPECT_EQ(encode(r), (std::vector<uint8_t>{0x61, 0x12, 0x00, 0x00, 0x02, 0xFF, 0xFF, 0xFF, 0xFF,
                                              0xFF, 0xFF}));
   Container c;
-  c.settings = res.default_settings();
+  c.settings = settings;
   c.records.push_back(*make_ao_record(r));
   EXPECT_EQ(serialized_bits(c), 199u);
 }

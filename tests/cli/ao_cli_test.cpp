@@ -19,6 +19,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "meshbits/ao/bake_ao.hpp"
@@ -29,6 +30,7 @@
 #include "testing/cli_run.hpp"
 #include "testing/gltf_reader.hpp"
 #include "testing/simple_obj.hpp"
+#include "testing/previous_default.hpp"
 #include "testing/shared_data.hpp"
 
 extern char** environ;
@@ -86,13 +88,15 @@ ObjColors read_obj_colors(const fs::path& path) {
 // of ao_record.hpp's grouping: bake, group by masked key (std::map), mean in sorted order,
 // quantize, dequantize.
 std::vector<float> expected_vertex_ao(const Mesh& input, const AoOptions& options, unsigned bits,
-                                      std::vector<float>* float_ao = nullptr) {
+                                      std::vector<float>* float_ao = nullptr,
+                                      bool previous_default = false) {
   Result<std::vector<float>> ao = bake_ao(input, options);
   EXPECT_TRUE(ao.ok()) << ao.error().message;
   if (!ao.ok()) return {};
   if (float_ao) *float_ao = *ao;
   const Reservoir res(input.positions);
-  const ReservoirSettings s = res.default_settings();
+  const ReservoirSettings s =
+      previous_default ? testing::previous_default_settings(res.stats()) : res.default_settings();
   const WidthTable t = width_table(s, res.stats().e_ref);
   std::map<std::array<uint32_t, 3>, std::vector<size_t>> groups;
   for (size_t v = 0; v < input.vertex_count(); ++v) {
@@ -206,7 +210,24 @@ TEST(AoCli, EncodeDecode_ObjDecodedAoEqualsQuantizedBakeExactly) {
     SCOPED_TRACE(bits);
     const std::string enc = (dir / ("e" + std::to_string(bits) + ".obj")).string();
     const std::string dec = (dir / ("d" + std::to_string(bits) + ".obj")).string();
-    CliRun e = meshbits({"encode-ao", (dir / "in.obj").string(), "-o", enc, "--bits",
+    std::string source = (dir / "in.obj").string();
+    Mesh base = loaded;  // the positions encode-ao bakes
+    if (bits == 16) {
+      // 16 bits per group need more than today's default holds (~9 bits per group since session
+      // 6, docs/render.md): a first record at 2^-14 (the old default) sets denser settings, which
+      // encode-ao keeps.
+      const Reservoir res(loaded.positions);
+      std::ostringstream eps;
+      eps.precision(17);
+      eps << std::ldexp(1.0, res.tolerance_exponent(testing::previous_default_settings(res.stats())));
+      const std::string pre = (dir / "pre16.obj").string();
+      CliRun p = meshbits({"embed", source, "-o", pre, "--text", "x", "--tolerance", eps.str(), "-q"});
+      ASSERT_EQ(p.code, 0) << p.err;
+      source = pre;
+      base = load_mesh_in_process(pre);
+    }
+    const size_t records = bits == 16 ? 2 : 1, ao_index = records - 1;
+    CliRun e = meshbits({"encode-ao", source, "-o", enc, "--bits",
                          std::to_string(bits), "--rays", "128", "--seed", "5", "--json"});
     ASSERT_EQ(e.code, 0) << e.err;
     const auto rep = json_of(e);
@@ -223,7 +244,7 @@ TEST(AoCli, EncodeDecode_ObjDecodedAoEqualsQuantizedBakeExactly) {
     o.rays = 128;
     o.seed = 5;
     std::vector<float> float_ao;
-    const std::vector<float> want = expected_vertex_ao(loaded, o, bits, &float_ao);
+    const std::vector<float> want = expected_vertex_ao(base, o, bits, &float_ao, bits == 16);
     const ObjColors got = read_obj_colors(dec);
     const Mesh encoded = load_mesh_in_process(enc);
     ASSERT_EQ(got.mesh.vertex_count(), loaded.vertex_count());
@@ -241,9 +262,9 @@ TEST(AoCli, EncodeDecode_ObjDecodedAoEqualsQuantizedBakeExactly) {
     CliRun info = meshbits({"info", enc, "--json"});
     ASSERT_EQ(info.code, 0);
     const auto ij = json_of(info);
-    ASSERT_EQ(ij["payload"]["records"].size(), 1u);
-    EXPECT_EQ(ij["payload"]["records"][0]["ao"]["bits"], bits);
-    EXPECT_EQ(ij["payload"]["records"][0]["ao"]["min"], rep["ao"]["min"]);
+    ASSERT_EQ(ij["payload"]["records"].size(), records);
+    EXPECT_EQ(ij["payload"]["records"][ao_index]["ao"]["bits"], bits);
+    EXPECT_EQ(ij["payload"]["records"][ao_index]["ao"]["min"], rep["ao"]["min"]);
     CliRun text = meshbits({"info", enc});
     EXPECT_NE(text.out.find(std::to_string(bits) + " bits, 128 rays, seed 5"), std::string::npos)
         << text.out;
@@ -614,9 +635,11 @@ TEST(AoCli, SharedGltfSamplesDecodeToValidFiles) {
       EXPECT_TRUE(had.count(code)) << "new validator issue " << code;
     }
   }
-  EXPECT_GE(decoded, 8u);
+  // The default tolerance holds ~9 bits per group since session 6 (was 30, docs/render.md): more
+  // of the tiny samples (all under 100 vertices, checked above) are too small for 6-bit AO.
+  EXPECT_GE(decoded, 5u);
   EXPECT_GE(refused, 4u);
-  EXPECT_LE(too_small, 8u);
+  EXPECT_LE(too_small, 13u);
 }
 
 TEST(AoCli, SharedBunnyDecodesWithinHalfAStepOfTheFloatBake) {

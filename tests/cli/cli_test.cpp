@@ -293,9 +293,11 @@ TEST(Cli, EveryFloatMeshOfTheSharedDataRoundTrips) {
     }
     ++done;
   }
-  EXPECT_GE(done, 8u + 12u);
+  // The default tolerance holds ~3 bits per axis since session 6 (was 10, docs/render.md): 9 more
+  // tiny samples (a payload under 2 bytes) are too small for it than before.
+  EXPECT_GE(done, 14u);
   EXPECT_GE(refused, 4u);
-  EXPECT_LE(too_small, 3u);
+  EXPECT_LE(too_small, 12u);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "meshbits/core/records.hpp"
+#include "testing/previous_default.hpp"
 
 namespace meshbits {
 namespace {
@@ -121,9 +122,11 @@ TEST(FirstStreamBits, EqualsTheLayoutOfEveryRelabelledCopy) {
   }
 }
 
-std::vector<float> embedded_mesh(size_t n, uint32_t seed, Record r) {
+std::vector<float> embedded_mesh(size_t n, uint32_t seed, Record r, bool previous_default = false) {
   std::vector<float> p = probe_mesh(0, n, seed);
-  Result<WriteReport> w = embed(p, {std::move(r)});
+  EmbedOptions o;
+  if (previous_default) o.settings = testing::previous_default_settings(p);
+  Result<WriteReport> w = embed(p, {std::move(r)}, o);
   EXPECT_TRUE(w.ok()) << w.error().message;
   return p;
 }
@@ -188,7 +191,9 @@ TEST(Locate, NoPayloadUnderAnyPermutation) {
 
 TEST(Locate, ADamagedRelabelledPayloadIsReportedWithItsAxes) {
   std::vector<float> enc =
-      embedded_mesh(3000, 12, make_blob_record("b", std::vector<uint8_t>(200, 7)));
+      // At 2^-14 (the default before session 6): at today's 3-bit default another relabelling,
+      // (x, z, y), reads a valid header first and the message names that one.
+      embedded_mesh(3000, 12, make_blob_record("b", std::vector<uint8_t>(200, 7)), true);
   // Damage a record bit (not the header): the checksum fails under the permutation that reads it.
   const Reservoir res(enc);
   Result<LocatedPayload> ok = read_payload(res);

@@ -6,6 +6,7 @@
 
 #include "meshbits/core/payload.hpp"
 #include "testing/point_meshes.hpp"
+#include "testing/previous_default.hpp"
 
 namespace meshbits {
 namespace {
@@ -224,8 +225,11 @@ TEST(Payload, TooLargeIsRefusedAndChangesNothing) {
   ASSERT_EQ(w.status(), Status::kDoesNotFit);
   EXPECT_NE(w.error().message.find("needs"), std::string::npos);
   EXPECT_EQ(std::memcmp(p.data(), before.data(), p.size() * 4), 0);
-  // A few bytes do fit into the 24-vertex box.
-  Result<WriteReport> ok = embed_records(p, {text("id", "box-42")});
+  // A few bytes do fit into the 24-vertex box at 2^-14 (240 bits; the default since session 6,
+  // 2^-21, holds only 72).
+  EmbedOptions dense;
+  dense.settings = testing::previous_default_settings(p);
+  Result<WriteReport> ok = embed_records(p, {text("id", "box-42")}, dense);
   ASSERT_TRUE(ok.ok()) << ok.error().message;
   EXPECT_LE(ok->bits, 240u);
 }

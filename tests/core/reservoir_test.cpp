@@ -308,22 +308,23 @@ TEST(Displacement, MeasuredChangeIsWithinTheReportedBound) {
   }
 }
 
-TEST(DefaultSettings, AreAboutTenBitsOnAnOriginCentredMeshAndWithinTheDiagonalBound) {
+TEST(DefaultSettings, AreAboutThreeBitsOnAnOriginCentredMeshAndWithinTheDiagonalBound) {
   const auto p = seamed_sphere(20, 32, 0.5f);  // extent 1 per axis, diagonal ~1.73
   const Reservoir r(p);
   const auto s = r.default_settings();
   EXPECT_EQ(s.mode, ReservoirSettings::Mode::kTolerance);
   const Layout lay = r.layout(s);
-  // The largest coordinates (|x| in [0.5, 1), here exactly 0.5) get 10 bits, the next binade 11.
+  // The largest coordinates (|x| in [0.5, 1), here exactly 0.5) get 3 bits, the next binade 4
+  // (the default since session 6, 2^-21 of the diagonal: docs/render.md; it was 10 and 11).
   const WidthTable t = width_table(s, r.stats().e_ref);
-  EXPECT_EQ(t[127 - 1], 10);
-  EXPECT_EQ(t[127 - 2], 11);
-  EXPECT_LE(r.max_displacement(s).max(), r.stats().diagonal * std::ldexp(1.0, -14));
-  // The Box of the glTF samples (24 vertices, 8 positions) holds a 96-bit container and more.
+  EXPECT_EQ(t[127 - 1], 3);
+  EXPECT_EQ(t[127 - 2], 4);
+  EXPECT_LE(r.max_displacement(s).max(), r.stats().diagonal * std::ldexp(1.0, -21));
+  // The Box of the glTF samples (24 vertices, 8 positions): 3 bits per coordinate (was 10).
   const Reservoir box(testing::box24());
   const Layout bl = box.layout(box.default_settings());
   EXPECT_EQ(bl.group_count(), 8u);
-  EXPECT_EQ(bl.capacity_bits, 8u * 3u * 10u);
+  EXPECT_EQ(bl.capacity_bits, 8u * 3u * 3u);
 }
 
 TEST(Tolerance, SettingsForToleranceRoundDownToAPowerOfTwo) {

@@ -45,8 +45,13 @@ inline constexpr int kMantissaBits = 23;
 // coordinate carries data under every candidate setting (smaller tolerances: use fixed bits).
 inline constexpr int kMaxToleranceOffset = 22;
 // Default tolerance: t = floor(log2(bounding-box diagonal)) + kDefaultToleranceShift, i.e. at most
-// 2^-14 of the diagonal (about 10 bits on the largest coordinates of an origin-centred mesh).
-inline constexpr int kDefaultToleranceShift = -14;
+// 2^-21 of the diagonal (about 3 bits on the largest coordinates of an origin-centred mesh). Set by
+// the default-tolerance promise (issue 12, docs/render.md): a full payload changes no pixel by
+// more than 1/255 in an antialiased 1024 x 1024 render; -20 is the largest shift that meets it on
+// every generated mesh, -21 keeps one step of margin. Until session 6 it was -14 (10 bits, 2^-14,
+// ~0.06 px at 1024): such files still read (the header stores the settings); that denser setting
+// stays available explicitly (embed --tolerance / --bits, ReservoirSettings).
+inline constexpr int kDefaultToleranceShift = -21;
 
 struct ReservoirSettings {
   enum class Mode : uint8_t { kFixed = 0, kTolerance = 1 };
@@ -195,7 +200,7 @@ inline PositionStats analyse_positions(std::span<const float> xyz) {
   return st;
 }
 
-// Default: tolerance of 2^(floor(log2(diagonal)) - 14), at most 6.1e-5 of the diagonal. A mesh
+// Default: tolerance of 2^(floor(log2(diagonal)) - 21), at most 4.8e-7 of the diagonal. A mesh
 // far from the origin (largest coordinate > 2^22 x that tolerance) gets offset -22: one unit in
 // the last place of its largest coordinates. Degenerate meshes (no usable coordinate or no
 // extent) get offset 0.

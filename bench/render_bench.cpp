@@ -5,8 +5,10 @@
 // robust, medium quality), generate every pixel's ray with camera_ray(), trace 4x4-pixel packets
 // with rtcIntersect16 in 32x32 tiles over TBB, same thread count (a task_arena). The bare loop
 // keeps only the hit's geomID (so the trace is not optimised away); render() also computes smooth
-// normals, shades and writes RGBA. Mesh: a bumpy geodesic sphere of 327,680 triangles at
-// 1024 x 1024, iso view at zoom 1.6 (hit_fraction: the rays that hit).
+// normals, shades and writes RGBA. render() runs with samples = 1 (one primary ray per pixel, as
+// the bare loop); BM_RenderAntialiased reports the default antialiasing's extra rays and time.
+// Mesh: a bumpy geodesic sphere of 327,680 triangles at 1024 x 1024, iso view at zoom 1.6
+// (hit_fraction: the rays that hit).
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
@@ -121,6 +123,7 @@ void BM_RenderVsBareEmbree(benchmark::State& state) {
   RenderOptions o;
   o.width = o.height = kSide;
   o.threads = threads;
+  o.samples = 1;
   const Camera cam =
       frame_camera(scene_box(m), o.view, kSide, kSide, Projection::kPerspective, 1.6);
   o.camera = cam;
@@ -160,6 +163,42 @@ void BM_RenderVsBareEmbree(benchmark::State& state) {
   state.counters["ratio_with_build"] = bare / best_render;
 }
 BENCHMARK(BM_RenderVsBareEmbree)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(7);
+
+// The default antialiasing (32 x 32 samples on edge pixels) on the same mesh and view: how many
+// pixels are refined, all rays traced, and the time against samples = 1 in the same run.
+void BM_RenderAntialiased(benchmark::State& state) {
+  const Mesh& m = bench_mesh();
+  RenderOptions o;
+  o.width = o.height = kSide;
+  o.threads = static_cast<unsigned>(state.range(0));
+  o.camera = frame_camera(scene_box(m), o.view, kSide, kSide, Projection::kPerspective, 1.6);
+  RenderOptions one = o;
+  one.samples = 1;
+  const double base = bench::best_seconds(
+      [&] {
+        Result<Image> r = render(m, one);
+        benchmark::DoNotOptimize(r);
+      },
+      3);
+  RenderTimings best;
+  double best_s = 1e30;
+  for (auto _ : state) {
+    RenderTimings tm;
+    const auto t0 = std::chrono::steady_clock::now();
+    Result<Image> img = render(m, o, {}, &tm);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!img) {
+      state.SkipWithError(img.error().message.c_str());
+      return;
+    }
+    if (s < best_s) best_s = s, best = tm;
+  }
+  state.counters["edge_pixels"] = static_cast<double>(best.supersampled_pixels);
+  state.counters["rays_per_pixel"] = static_cast<double>(best.rays) / (double{kSide} * kSide);
+  state.counters["aa_ms"] = best.antialias_ms;
+  state.counters["x_samples_1"] = best_s / base;
+}
+BENCHMARK(BM_RenderAntialiased)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 

@@ -26,10 +26,22 @@ target_link_libraries(meshbits PRIVATE meshbits_io meshbits_ao meshbits_fracture
   meshbits_render
   CLI11::CLI11 nlohmann_json::nlohmann_json meshbits_warnings)
 target_compile_definitions(meshbits PRIVATE MESHBITS_VERSION="${PROJECT_VERSION}")
+if(MESHBITS_SANITIZE)
+  # The sanitizer build compiles six of these files as one TU, which instantiates CLI11's and
+  # nlohmann-json's templates once (eight of them as one TU: 233 -> 72 CPU-s at -O1 ASan+UBSan).
+  # cmd_ao.cpp, cmd_fracture.cpp and cmd_render.cpp compile apart (the first two both define
+  # ms_since()). The files of the group must not clash in their anonymous namespaces.
+  set_target_properties(meshbits PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(tools/meshbits/main.cpp tools/meshbits/cli.cpp tools/meshbits/cmd_info.cpp
+    tools/meshbits/cmd_embed.cpp tools/meshbits/cmd_extract.cpp tools/meshbits/cmd_decode.cpp
+    TARGET_DIRECTORY meshbits PROPERTIES UNITY_GROUP cli)
+endif()
 
 if(MESHBITS_BUILD_TESTS)
   meshbits_add_cli_test(cli_test SOURCES tests/cli/cli_test.cpp LIBS meshbits_io)
   meshbits_add_cli_test(safety_cli_test SOURCES tests/cli/safety_cli_test.cpp LIBS meshbits_io)
   # --redundancy end to end: gltf-transform simplify on the shared samples (tests/validator's npm).
   meshbits_add_cli_test(redundancy_cli_test SOURCES tests/cli/redundancy_cli_test.cpp)
+  # render / compare end to end: --texture on a generated textured glTF and OBJ, the compare gate.
+  meshbits_add_cli_test(render_cli_test SOURCES tests/render/render_cli_test.cpp LIBS meshbits_render)
 endif()

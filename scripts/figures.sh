@@ -8,7 +8,8 @@
 #
 # Figures (docs/render.md explains each):
 #   payload_<mesh>_<k>bits_{far,close}.png  a pseudo-random payload filling the lowest k bits per
-#                                           coordinate (k = 0, 4, 8, 12, 16, 20): paper Fig. 2/3
+#                                           coordinate (k = 0, 4, 8, 12, 16, 20; "default": the
+#                                           default tolerance's capacity): paper Fig. 2/3
 #   ao_<mesh>_<b>bits.png, ao_<mesh>_float.png  decoded b-bit AO next to the float bake: Fig. 4
 #   fracture_<recipe>.png                   a recipe's fragments, exploded
 # Deterministic: the same binary gives the same PNG bytes (payloads come from a seeded generator).
@@ -71,14 +72,18 @@ random_file() {  # random_file PATH BYTES SEED
   python3 -c "import random,sys; r=random.Random(int(sys.argv[3])); open(sys.argv[1],'wb').write(bytes(r.getrandbits(8) for _ in range(int(sys.argv[2]))))" "$1" "$2" "$3"
 }
 
+# `--bits K`, or nothing for K = default (the default tolerance).
+bits_flag() { [[ $1 == default ]] || echo "--bits $1"; }
+
 # The payload size that fills `k` bits per coordinate of MESH: the largest blob `embed` accepts.
 fill_bytes() {  # fill_bytes MESH K
   local lo=0 hi n
-  hi=$("$bin" info --json "$1" | python3 -c "import json,sys; d=json.load(sys.stdin); print(3*d['vertices']*$2//8+64)" 2>/dev/null || echo 1000000)
+  local k=$2; [[ $k == default ]] && k=23
+  hi=$("$bin" info --json "$1" | python3 -c "import json,sys; d=json.load(sys.stdin); print(3*d['vertices']*$k//8+64)" 2>/dev/null || echo 1000000)
   while (( lo + 1 < hi )); do
     n=$(( (lo + hi) / 2 ))
     head -c "$n" /dev/zero > "$tmp/probe.bin"
-    if "$bin" embed "$1" -o "$tmp/probe.${1##*.}" --file "$tmp/probe.bin" --name fill --bits "$2" -q 2>/dev/null; then lo=$n; else hi=$n; fi
+    if "$bin" embed "$1" -o "$tmp/probe.${1##*.}" --file "$tmp/probe.bin" --name fill $(bits_flag "$2") -q 2>/dev/null; then lo=$n; else hi=$n; fi
   done
   echo "$lo"
 }
@@ -106,14 +111,14 @@ payload_study() {  # payload_study MESH LABEL DEST CLOSE_ZOOM
     echo "| k | far | close (zoom $zoom) | far: max / mean / PSNR / >1/255 | close: max / mean / PSNR / >1/255 | displacement / diagonal | / shortest edge | normal change |"
     echo "|---|---|---|---|---|---|---|---|"
   } >> "$table"
-  for k in 0 4 8 12 16 20; do
+  for k in 0 default 4 8 12 16 20; do
     local enc=$tmp/${label}_$k.${mesh##*.}
     if (( k == 0 )); then
       cp "$mesh" "$enc"
     else
       local n; n=$(fill_bytes "$mesh" "$k")
-      random_file "$tmp/payload.bin" "$n" "$k"
-      "$bin" embed "$mesh" -o "$enc" --file "$tmp/payload.bin" --name fill --bits "$k" -q
+      random_file "$tmp/payload.bin" "$n" "${k/default/99}"
+      "$bin" embed "$mesh" -o "$enc" --file "$tmp/payload.bin" --name fill $(bits_flag "$k") -q
     fi
     "$bin" render "$enc" -o "$dest/payload_${label}_${k}bits_far.png" --size "$size" -q
     "$bin" render "$enc" -o "$dest/payload_${label}_${k}bits_close.png" --size "$size" --zoom "$zoom" -q

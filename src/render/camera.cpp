@@ -107,10 +107,15 @@ Camera frame_camera(const Box& box, const View& view, uint32_t width, uint32_t h
 
 void camera_ray(const Camera& c, uint32_t width, uint32_t height, uint32_t x, uint32_t y,
                 float origin[3], float direction[3]) {
+  camera_ray_at(c, width, height, x + 0.5, y + 0.5, origin, direction);
+}
+
+void camera_ray_at(const Camera& c, uint32_t width, uint32_t height, double image_x, double image_y,
+                   float origin[3], float direction[3]) {
   const double hh = c.half_height;
   const double hw = hh * static_cast<double>(width) / static_cast<double>(height);
-  const double px = ((x + 0.5) / width * 2 - 1) * hw;
-  const double py = (1 - (y + 0.5) / height * 2) * hh;
+  const double px = (image_x / width * 2 - 1) * hw;
+  const double py = (1 - image_y / height * 2) * hh;
   if (c.projection == Projection::kPerspective) {
     V3 d{c.forward[0] + px * c.right[0] + py * c.up[0],
          c.forward[1] + px * c.right[1] + py * c.up[1],

@@ -30,6 +30,11 @@ namespace {
 
 constexpr uint32_t kTile = 32;
 constexpr uint32_t kMaxSide = 16384;
+constexpr uint32_t kMaxSamples = 32;
+// Antialiasing: neighbours whose colours differ by more than this (1/255 units) in a channel, or
+// whose depths differ by more than this fraction, are on a discontinuity.
+constexpr int kColourJump = 2;
+constexpr float kDepthJump = 0.01f;
 
 struct DeviceDeleter {
   void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
@@ -98,8 +103,13 @@ Result<void> validate(const RenderMesh& m, size_t index) {
     m1.append(": vertex AO: one value per vertex expected");
     return Error{Status::kInvalidArgument, m1};
   }
-  if ((m.texture != nullptr) != !m.uv.empty() || (!m.uv.empty() && m.uv.size() != 2 * nv)) {
-    m1.append(": a texture needs two uv values per vertex, and uvs need a texture");
+  const bool has_uv = !m.uv.empty() || !m.corner_uv.empty();
+  if ((m.texture != nullptr) != has_uv || (!m.uv.empty() && !m.corner_uv.empty()) ||
+      (!m.uv.empty() && m.uv.size() != 2 * nv) ||
+      (!m.corner_uv.empty() && m.corner_uv.size() != 6 * nt)) {
+    m1.append(
+        ": a texture needs two uv values per vertex (or six per triangle), and uvs need a "
+        "texture");
     return Error{Status::kInvalidArgument, m1};
   }
   if (m.texture && (m.texture->empty() ||
@@ -127,11 +137,12 @@ Result<void> validate(const RenderMesh& m, size_t index) {
       m1.append(": vertex index ").append(std::to_string(i)).append(" out of range");
       return Error{Status::kInvalidMesh, m1};
     }
-  for (float v : m.uv)
-    if (!std::isfinite(v)) {
-      m1.append(": a texture coordinate is not finite");
-      return Error{Status::kInvalidMesh, m1};
-    }
+  for (std::span<const float> uvs : {m.uv, m.corner_uv})
+    for (float v : uvs)
+      if (!std::isfinite(v)) {
+        m1.append(": a texture coordinate is not finite");
+        return Error{Status::kInvalidMesh, m1};
+      }
   return {};
 }
 
@@ -174,22 +185,70 @@ uint8_t to_byte(float v) {
   return static_cast<uint8_t>(static_cast<int>(v * 255.0f + 0.5f));
 }
 
+// sRGB <-> linear (IEC 61966-2-1) for texture filtering.
+struct SrgbTable {
+  float to_linear[256];
+  SrgbTable() {
+    for (int i = 0; i < 256; ++i) {
+      const double c = i / 255.0;
+      to_linear[i] =
+          static_cast<float>(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+    }
+  }
+};
+const SrgbTable& srgb_table() {
+  static const SrgbTable t;
+  return t;
+}
+
+// One traced ray's hit, read from a packet lane.
+struct Hit {
+  uint32_t geom = RTC_INVALID_GEOMETRY_ID, prim = 0;
+  float u = 0, v = 0, t = 0;
+  float ng[3] = {0, 0, 1};
+  float dir[3] = {0, 0, 1};
+};
+Hit hit_of(const RTCRayHit16& rh, int lane) {
+  Hit h;
+  h.geom = rh.hit.geomID[lane];
+  if (h.geom == RTC_INVALID_GEOMETRY_ID) return h;
+  h.prim = rh.hit.primID[lane];
+  h.u = rh.hit.u[lane];
+  h.v = rh.hit.v[lane];
+  h.t = rh.ray.tfar[lane];
+  h.ng[0] = rh.hit.Ng_x[lane];
+  h.ng[1] = rh.hit.Ng_y[lane];
+  h.ng[2] = rh.hit.Ng_z[lane];
+  h.dir[0] = rh.ray.dir_x[lane];
+  h.dir[1] = rh.ray.dir_y[lane];
+  h.dir[2] = rh.ray.dir_z[lane];
+  return h;
+}
+
 struct Shader {
   const std::vector<Prepared>* meshes = nullptr;
   float light[3] = {0, 0, 1};  // world, unit
   float ambient = 0.25f;
-  std::array<uint8_t, 4> background{};
+  float background[4] = {0, 0, 0, 1};  // 0..1
+  bool wireframe = false;
+  float wire_half_width = 0.5f;  // pixels
+  // The camera, for projecting to pixels: image-plane units (at distance 1, or world units when
+  // orthographic) times pixels_per_unit are pixels.
+  double eye[3] = {0, 0, 0}, right[3] = {1, 0, 0}, up[3] = {0, 1, 0}, forward[3] = {0, 0, -1};
+  bool ortho = false;
+  double pixels_per_unit = 1;
+  float wire_color[3] = {0, 0, 0};
 
-  void shade(const RTCRayHit16& rh, int lane, uint8_t* out) const {
-    const uint32_t g = rh.hit.geomID[lane];
-    if (g == RTC_INVALID_GEOMETRY_ID) {
-      std::memcpy(out, background.data(), 4);
+  // Linear-in-bytes RGBA (0..1) of the hit: what render() writes, before rounding.
+  void shade(const Hit& h, float out[4]) const {
+    if (h.geom == RTC_INVALID_GEOMETRY_ID) {
+      std::memcpy(out, background, sizeof background);
       return;
     }
-    const Prepared& p = (*meshes)[g];
+    const Prepared& p = (*meshes)[h.geom];
     const RenderMesh& m = *p.src;
-    const uint32_t prim = rh.hit.primID[lane];
-    const float u = rh.hit.u[lane], v = rh.hit.v[lane], w = 1.0f - u - v;
+    const uint32_t prim = h.prim;
+    const float u = h.u, v = h.v, w = 1.0f - u - v;
     const uint32_t* tri = &m.triangles[3 * size_t{prim}];
     const bool interior = !m.interior.empty() && m.interior[prim];
     float n[3];
@@ -199,14 +258,12 @@ struct Shader {
     for (int j = 0; j < 3; ++j) n[j] = w * n0[j] + u * n1[j] + v * n2[j];
     float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     if (interior || !(len > 1e-12f)) {
-      n[0] = rh.hit.Ng_x[lane];
-      n[1] = rh.hit.Ng_y[lane];
-      n[2] = rh.hit.Ng_z[lane];
+      std::memcpy(n, h.ng, sizeof n);
       len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     }
     if (len > 0)
       for (float& c : n) c /= len;
-    const float d[3] = {rh.ray.dir_x[lane], rh.ray.dir_y[lane], rh.ray.dir_z[lane]};
+    const float* d = h.dir;
     if (n[0] * d[0] + n[1] * d[1] + n[2] * d[2] > 0)
       for (float& c : n) c = -c;  // two-sided: the side facing the camera
     const float diffuse = std::max(0.0f, n[0] * light[0] + n[1] * light[1] + n[2] * light[2]);
@@ -219,29 +276,100 @@ struct Shader {
     if (interior) {
       std::memcpy(base, m.interior_color.data(), sizeof base);
     } else if (m.texture) {
-      const float* t0 = &m.uv[2 * size_t{tri[0]}];
-      const float* t1 = &m.uv[2 * size_t{tri[1]}];
-      const float* t2 = &m.uv[2 * size_t{tri[2]}];
-      const float tu = w * t0[0] + u * t1[0] + v * t2[0];
-      const float tv = w * t0[1] + u * t1[1] + v * t2[1];
-      const Image& im = *m.texture;
-      auto wrap = [](float f, uint32_t size) {
-        const float fr = f - std::floor(f);
-        const auto i = static_cast<int64_t>(fr * static_cast<float>(size));
-        return static_cast<size_t>(std::clamp<int64_t>(i, 0, int64_t{size} - 1));
-      };
-      const size_t tx = wrap(tu, im.width), ty = wrap(tv, im.height);
-      const uint8_t* texel = &im.rgba[4 * (ty * im.width + tx)];
-      for (int j = 0; j < 3; ++j) base[j] = static_cast<float>(texel[j]) / 255.0f;
+      texel(m, prim, tri, u, v, w, base);
     } else {
       std::memcpy(base, m.color.data(), sizeof base);
     }
-    for (int j = 0; j < 3; ++j) out[j] = to_byte(base[j] * shade);
-    out[3] = 255;
+    if (wireframe && on_wire(p, tri, u, v, w)) {
+      std::memcpy(out, wire_color, sizeof wire_color);
+    } else {
+      for (int j = 0; j < 3; ++j) out[j] = base[j] * shade;
+    }
+    out[3] = 1;
+  }
+
+  // Bilinear, repeat wrap, in linear light; back to sRGB, times the factor.
+  static void texel(const RenderMesh& m, uint32_t prim, const uint32_t* tri, float u, float v,
+                    float w, float base[3]) {
+    const bool corner = !m.corner_uv.empty();
+    const float* t0 = corner ? &m.corner_uv[6 * size_t{prim}] : &m.uv[2 * size_t{tri[0]}];
+    const float* t1 = corner ? t0 + 2 : &m.uv[2 * size_t{tri[1]}];
+    const float* t2 = corner ? t0 + 4 : &m.uv[2 * size_t{tri[2]}];
+    const float tu = w * t0[0] + u * t1[0] + v * t2[0];
+    const float tv = w * t0[1] + u * t1[1] + v * t2[1];
+    const Image& im = *m.texture;
+    // Texel centres at (i + 0.5) / size: position in texel units minus 0.5.
+    auto split = [](float f, uint32_t size, size_t& i0, size_t& i1, float& frac) {
+      const double x = (static_cast<double>(f) - std::floor(static_cast<double>(f))) * size - 0.5;
+      const double fl = std::floor(x);
+      frac = static_cast<float>(x - fl);
+      const auto s = static_cast<int64_t>(size);
+      int64_t i = static_cast<int64_t>(fl) % s;
+      if (i < 0) i += s;
+      i0 = static_cast<size_t>(i);
+      i1 = static_cast<size_t>((i + 1) % s);
+    };
+    size_t x0, x1, y0, y1;
+    float fx, fy;
+    split(tu, im.width, x0, x1, fx);
+    split(tv, im.height, y0, y1, fy);
+    const float* lut = srgb_table().to_linear;
+    const uint8_t* a = &im.rgba[4 * (y0 * im.width + x0)];
+    const uint8_t* b = &im.rgba[4 * (y0 * im.width + x1)];
+    const uint8_t* c = &im.rgba[4 * (y1 * im.width + x0)];
+    const uint8_t* e = &im.rgba[4 * (y1 * im.width + x1)];
+    for (int j = 0; j < 3; ++j) {
+      const float top = lut[a[j]] + fx * (lut[b[j]] - lut[a[j]]);
+      const float bottom = lut[c[j]] + fx * (lut[e[j]] - lut[c[j]]);
+      base[j] =
+          linear_to_srgb((top + fy * (bottom - top)) * m.texture_factor[static_cast<size_t>(j)]);
+    }
+  }
+
+  // Within wire_half_width pixels of one of the triangle's edges, measured on the screen: the hit
+  // point and the corners projected to the image plane (pixels), distance to each edge's line.
+  bool on_wire(const Prepared& p, const uint32_t* tri, float u, float v, float w) const {
+    const float* a = &p.world[3 * size_t{tri[0]}];
+    const float* b = &p.world[3 * size_t{tri[1]}];
+    const float* c = &p.world[3 * size_t{tri[2]}];
+    float hit[3];
+    for (int j = 0; j < 3; ++j) hit[j] = w * a[j] + u * b[j] + v * c[j];
+    double s[4][2];
+    const float* pts[4] = {a, b, c, hit};
+    for (int k = 0; k < 4; ++k) {
+      double q[3];
+      for (int j = 0; j < 3; ++j) q[j] = double{pts[k][j]} - eye[j];
+      double x = q[0] * right[0] + q[1] * right[1] + q[2] * right[2];
+      double y = q[0] * up[0] + q[1] * up[1] + q[2] * up[2];
+      if (!ortho) {
+        const double z = q[0] * forward[0] + q[1] * forward[1] + q[2] * forward[2];
+        if (!(z > 0)) return false;  // a corner behind the eye: no line
+        x /= z;
+        y /= z;
+      }
+      s[k][0] = x * pixels_per_unit;
+      s[k][1] = y * pixels_per_unit;
+    }
+    const double limit = wire_half_width;
+    for (int e = 0; e < 3; ++e) {
+      const double* p0 = s[e];
+      const double* p1 = s[(e + 1) % 3];
+      const double dx = p1[0] - p0[0], dy = p1[1] - p0[1];
+      const double hx = s[3][0] - p0[0], hy = s[3][1] - p0[1];
+      const double len = std::sqrt(dx * dx + dy * dy);
+      const double d = len > 0 ? std::fabs(dx * hy - dy * hx) / len : std::sqrt(hx * hx + hy * hy);
+      if (d < limit) return true;
+    }
+    return false;
   }
 };
-
 }  // namespace
+
+float linear_to_srgb(float l) {
+  if (!(l > 0.0031308f)) return l > 0 ? 12.92f * l : 0.0f;
+  if (l >= 1) return 1;
+  return 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
+}
 
 Box scene_box(std::span<const RenderMesh> meshes) {
   Box b;
@@ -324,10 +452,34 @@ std::array<float, 3> fragment_color(size_t i) {
   return {static_cast<float>(r + m), static_cast<float>(g + m), static_cast<float>(b + m)};
 }
 
-Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
-                     RenderTimings* timings) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
+namespace {
+
+// Everything one render needs after validation: the Embree scene, the shader, the camera. Not
+// movable (Embree holds a pointer to `errors`).
+struct Context {
+  EmbreeErrors errors;
+  DevicePtr device;
+  ScenePtr scene;
+  std::vector<Prepared> prepared;
+  Shader shader;
+  Camera cam;
+  std::unique_ptr<tbb::task_arena> arena;
+  template <class F>
+  void run(F&& f) {
+    if (arena)
+      arena->execute(f);
+    else
+      f();
+  }
+};
+
+// The first pass's record of one pixel (for the discontinuity mask).
+struct PixelHit {
+  uint32_t geom = RTC_INVALID_GEOMETRY_ID;
+  float t = 0;
+};
+
+Result<void> check_options(std::span<const RenderMesh> meshes, const RenderOptions& o) {
   if (o.width < 1 || o.height < 1 || o.width > kMaxSide || o.height > kMaxSide)
     return Error{Status::kInvalidArgument, "image size must be 1..16384 pixels per side"};
   if (!std::isfinite(o.zoom) || !(o.zoom > 0) || !std::isfinite(o.ambient) || o.ambient < 0 ||
@@ -336,88 +488,122 @@ Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
   for (float l : o.light)
     if (!std::isfinite(l))
       return Error{Status::kInvalidArgument, "the light direction must be finite"};
+  if (o.samples < 1 || o.samples > kMaxSamples)
+    return Error{Status::kInvalidArgument, "samples (per axis, per pixel) must be 1..32"};
+  if (!o.supersample.empty() && o.supersample.size() != size_t{o.width} * o.height)
+    return Error{Status::kInvalidArgument, "the supersample mask needs one flag per pixel"};
+  if (o.wireframe && !(o.wire_width >= 0.25f && o.wire_width <= 16))
+    return Error{Status::kInvalidArgument, "the wire width must be 0.25..16 pixels"};
   for (size_t i = 0; i < meshes.size(); ++i)
     if (Result<void> v = validate(meshes[i], i); !v) return v.error();
-  const Camera cam = o.camera ? *o.camera
-                              : frame_camera(o.frame ? *o.frame : scene_box(meshes), o.view,
-                                             o.width, o.height, o.projection, o.zoom, o.target);
+  return {};
+}
 
-  std::unique_ptr<tbb::task_arena> arena;
-  if (o.threads != 0) arena = std::make_unique<tbb::task_arena>(static_cast<int>(o.threads));
-  auto run = [&](auto&& f) {
-    if (arena)
-      arena->execute(f);
-    else
-      f();
-  };
-
-  EmbreeErrors errors;
-  DevicePtr device(rtcNewDevice("verbose=0"));
-  if (!device) {
-    errors.code = rtcGetDeviceError(nullptr);
-    return embree_error(errors, "starting");
+Result<std::unique_ptr<Context>> build(std::span<const RenderMesh> meshes, const RenderOptions& o) {
+  if (Result<void> ok = check_options(meshes, o); !ok) return ok.error();
+  auto ctx = std::make_unique<Context>();
+  Context& c = *ctx;
+  c.cam = o.camera ? *o.camera
+                   : frame_camera(o.frame ? *o.frame : scene_box(meshes), o.view, o.width, o.height,
+                                  o.projection, o.zoom, o.target);
+  if (o.threads != 0) c.arena = std::make_unique<tbb::task_arena>(static_cast<int>(o.threads));
+  c.device.reset(rtcNewDevice("verbose=0"));
+  if (!c.device) {
+    c.errors.code = rtcGetDeviceError(nullptr);
+    return embree_error(c.errors, "starting");
   }
-  rtcSetDeviceErrorFunction(device.get(), on_embree_error, &errors);
-  std::vector<Prepared> prepared(meshes.size());
-  ScenePtr scene(rtcNewScene(device.get()));
-  if (!scene) return embree_error(errors, "creating the scene");
-  rtcSetSceneFlags(scene.get(), RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetDeviceErrorFunction(c.device.get(), on_embree_error, &c.errors);
+  c.prepared.resize(meshes.size());
+  c.scene.reset(rtcNewScene(c.device.get()));
+  if (!c.scene) return embree_error(c.errors, "creating the scene");
+  rtcSetSceneFlags(c.scene.get(), RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(c.scene.get(), RTC_BUILD_QUALITY_MEDIUM);
   Result<void> built;
-  run([&] {
+  c.run([&] {
     tbb::parallel_for(size_t{0}, meshes.size(),
-                      [&](size_t i) { prepared[i] = prepare(meshes[i]); });
+                      [&](size_t i) { c.prepared[i] = prepare(meshes[i]); });
     for (size_t i = 0; i < meshes.size(); ++i) {
       const RenderMesh& m = meshes[i];
-      RTCGeometry geom = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+      RTCGeometry geom = rtcNewGeometry(c.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
       if (!geom) {
-        built = embree_error(errors, "creating a geometry");
+        built = embree_error(c.errors, "creating a geometry");
         return;
       }
       rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                 prepared[i].world.data(), 0, 3 * sizeof(float),
+                                 c.prepared[i].world.data(), 0, 3 * sizeof(float),
                                  m.positions.size() / 3);
       auto* idx = static_cast<uint32_t*>(
           rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                   3 * sizeof(uint32_t), m.triangles.size() / 3));
       if (!idx) {
         rtcReleaseGeometry(geom);
-        built = embree_error(errors, "allocating an index buffer");
+        built = embree_error(c.errors, "allocating an index buffer");
         return;
       }
       if (!m.triangles.empty())
         std::memcpy(idx, m.triangles.data(), m.triangles.size() * sizeof(uint32_t));
       rtcCommitGeometry(geom);
       // geomID == i: attached in order to a fresh scene.
-      rtcAttachGeometryByID(scene.get(), geom, static_cast<unsigned>(i));
+      rtcAttachGeometryByID(c.scene.get(), geom, static_cast<unsigned>(i));
       rtcReleaseGeometry(geom);
     }
-    rtcCommitScene(scene.get());
+    rtcCommitScene(c.scene.get());
   });
   if (!built) return built.error();
-  if (errors.code != RTC_ERROR_NONE) return embree_error(errors, "building the BVH");
-  const auto t1 = Clock::now();
+  if (c.errors.code != RTC_ERROR_NONE) return embree_error(c.errors, "building the BVH");
 
-  Shader shader;
-  shader.meshes = &prepared;
-  shader.ambient = o.ambient;
-  shader.background = o.background;
+  Shader& s = c.shader;
+  s.meshes = &c.prepared;
+  s.ambient = o.ambient;
+  for (int j = 0; j < 4; ++j) s.background[j] = o.background[static_cast<size_t>(j)] / 255.0f;
   {
     double l[3];
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<size_t>(j);
-      l[j] = cam.right[k] * o.light[0] + cam.up[k] * o.light[1] - cam.forward[k] * o.light[2];
+      l[j] = c.cam.right[k] * o.light[0] + c.cam.up[k] * o.light[1] - c.cam.forward[k] * o.light[2];
     }
     const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
-    for (int j = 0; j < 3; ++j) shader.light[j] = static_cast<float>(len > 0 ? l[j] / len : 0);
+    for (int j = 0; j < 3; ++j) s.light[j] = static_cast<float>(len > 0 ? l[j] / len : 0);
   }
+  s.wireframe = o.wireframe;
+  s.wire_half_width = o.wire_width / 2;
+  std::memcpy(s.wire_color, o.wire_color.data(), sizeof s.wire_color);
+  for (size_t j = 0; j < 3; ++j) {
+    s.eye[j] = c.cam.eye[j];
+    s.right[j] = c.cam.right[j];
+    s.up[j] = c.cam.up[j];
+    s.forward[j] = c.cam.forward[j];
+  }
+  s.ortho = c.cam.projection == Projection::kOrthographic;
+  s.pixels_per_unit = o.height / (2 * c.cam.half_height);
+  return ctx;
+}
 
-  Image img;
+void init_lane(RTCRayHit16& rh, int lane, const float org[3], const float dir[3]) {
+  rh.ray.org_x[lane] = org[0];
+  rh.ray.org_y[lane] = org[1];
+  rh.ray.org_z[lane] = org[2];
+  rh.ray.dir_x[lane] = dir[0];
+  rh.ray.dir_y[lane] = dir[1];
+  rh.ray.dir_z[lane] = dir[2];
+  rh.ray.tnear[lane] = 0;
+  rh.ray.tfar[lane] = std::numeric_limits<float>::infinity();
+  rh.ray.time[lane] = 0;
+  rh.ray.mask[lane] = 0xFFFFFFFFu;
+  rh.ray.id[lane] = 0;
+  rh.ray.flags[lane] = 0;
+  rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+}
+
+// One ray per pixel centre into `img`; `hits` (when not null) gets each pixel's geometry and depth.
+void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) {
   img.width = o.width;
   img.height = o.height;
   img.rgba.assign(size_t{o.width} * o.height * 4, 0);
   const uint32_t tiles_x = (o.width + kTile - 1) / kTile, tiles_y = (o.height + kTile - 1) / kTile;
-  RTCScene traced = scene.get();
+  RTCScene traced = c.scene.get();
+  const Shader& shader = c.shader;
   auto trace_tile = [&](size_t tile) {
     const uint32_t x0 = static_cast<uint32_t>(tile % tiles_x) * kTile;
     const uint32_t y0 = static_cast<uint32_t>(tile / tiles_x) * kTile;
@@ -434,34 +620,31 @@ Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
           const uint32_t y = by + static_cast<uint32_t>(lane >> 2);
           valid[lane] = (x < x1 && y < y1) ? -1 : 0;
           float org[3] = {0, 0, 0}, dir[3] = {0, 0, 1};
-          if (valid[lane]) camera_ray(cam, o.width, o.height, x, y, org, dir);
-          rh.ray.org_x[lane] = org[0];
-          rh.ray.org_y[lane] = org[1];
-          rh.ray.org_z[lane] = org[2];
-          rh.ray.dir_x[lane] = dir[0];
-          rh.ray.dir_y[lane] = dir[1];
-          rh.ray.dir_z[lane] = dir[2];
-          rh.ray.tnear[lane] = 0;
-          rh.ray.tfar[lane] = std::numeric_limits<float>::infinity();
-          rh.ray.time[lane] = 0;
-          rh.ray.mask[lane] = 0xFFFFFFFFu;
-          rh.ray.id[lane] = 0;
-          rh.ray.flags[lane] = 0;
-          rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          if (valid[lane]) camera_ray(c.cam, o.width, o.height, x, y, org, dir);
+          init_lane(rh, lane, org, dir);
         }
         rtcIntersect16(valid, traced, &ctx, &rh);
         for (int lane = 0; lane < 16; ++lane) {
           if (!valid[lane]) continue;
           const uint32_t x = bx + static_cast<uint32_t>(lane & 3);
           const uint32_t y = by + static_cast<uint32_t>(lane >> 2);
-          shader.shade(rh, lane, &img.rgba[4 * (size_t{y} * o.width + x)]);
+          const size_t i = size_t{y} * o.width + x;
+          uint8_t* out = &img.rgba[4 * i];
+          const Hit h = hit_of(rh, lane);
+          if (hits) hits[i] = PixelHit{h.geom, h.t};
+          if (h.geom == RTC_INVALID_GEOMETRY_ID) {
+            std::memcpy(out, o.background.data(), 4);
+            continue;
+          }
+          float f[4];
+          shader.shade(h, f);
+          for (int j = 0; j < 4; ++j) out[j] = to_byte(f[j]);
         }
       }
     }
   };
   const size_t tiles = size_t{tiles_x} * tiles_y;
-  run([&] {
+  c.run([&] {
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, tiles, 1),
         [&](const tbb::blocked_range<size_t>& r) {
@@ -469,12 +652,175 @@ Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
         },
         tbb::simple_partitioner());
   });
-  if (errors.code != RTC_ERROR_NONE) return embree_error(errors, "tracing rays");
+}
+
+// Pixels of the first pass that are discontinuous with a 4-neighbour (RenderOptions::samples).
+void discontinuities(Context& c, const Image& img, const std::vector<PixelHit>& hits,
+                     std::vector<uint8_t>& mask) {
+  const uint32_t w = img.width, h = img.height;
+  mask.assign(size_t{w} * h, 0);
+  auto differs = [&](size_t p, size_t q) {
+    const PixelHit& a = hits[p];
+    const PixelHit& b = hits[q];
+    if (a.geom != b.geom) return true;
+    if (a.geom == RTC_INVALID_GEOMETRY_ID) return false;
+    for (size_t j = 0; j < 3; ++j)
+      if (std::abs(int{img.rgba[4 * p + j]} - int{img.rgba[4 * q + j]}) > kColourJump) return true;
+    return std::fabs(a.t - b.t) > kDepthJump * std::min(a.t, b.t);
+  };
+  c.run([&] {
+    tbb::parallel_for(uint32_t{0}, h, [&](uint32_t y) {
+      for (uint32_t x = 0; x < w; ++x) {
+        const size_t p = size_t{y} * w + x;
+        mask[p] = (x > 0 && differs(p, p - 1)) || (x + 1 < w && differs(p, p + 1)) ||
+                  (y > 0 && differs(p, p - w)) || (y + 1 < h && differs(p, p + w));
+      }
+    });
+  });
+}
+
+// A fixed hash of (pixel, cell) -> two jitters in [0, 1) (splitmix64 finaliser).
+void jitter(uint32_t x, uint32_t y, uint32_t cell, double& jx, double& jy) {
+  uint64_t z = (uint64_t{x} << 40) ^ (uint64_t{y} << 16) ^ cell;
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  jx = static_cast<double>(z >> 40) / 16777216.0;
+  jy = static_cast<double>((z >> 16) & 0xFFFFFF) / 16777216.0;
+}
+
+// Re-renders the flagged pixels with samples x samples stratified samples each (box filter).
+uint64_t supersample(Context& c, const RenderOptions& o, const std::vector<uint8_t>& mask,
+                     Image& img) {
+  std::vector<uint32_t> pixels;
+  for (size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) pixels.push_back(static_cast<uint32_t>(i));
+  const uint32_t n = o.samples, count = n * n;
+  RTCScene traced = c.scene.get();
+  const Shader& shader = c.shader;
+  auto one = [&](uint32_t i, RTCIntersectContext& ctx, RTCRayHit16& rh, int* valid) {
+    const uint32_t x = i % o.width, y = i / o.width;
+    double sum[4] = {0, 0, 0, 0};
+    for (uint32_t s0 = 0; s0 < count; s0 += 16) {
+      for (int lane = 0; lane < 16; ++lane) {
+        const uint32_t s = s0 + static_cast<uint32_t>(lane);
+        valid[lane] = s < count ? -1 : 0;
+        float org[3] = {0, 0, 0}, dir[3] = {0, 0, 1};
+        if (valid[lane]) {
+          double jx, jy;
+          jitter(x, y, s, jx, jy);
+          camera_ray_at(c.cam, o.width, o.height, x + ((s % n) + jx) / n, y + ((s / n) + jy) / n,
+                        org, dir);
+        }
+        init_lane(rh, lane, org, dir);
+      }
+      rtcIntersect16(valid, traced, &ctx, &rh);
+      for (int lane = 0; lane < 16; ++lane) {
+        if (!valid[lane]) continue;
+        float f[4];
+        shader.shade(hit_of(rh, lane), f);
+        for (int j = 0; j < 4; ++j) sum[j] += f[j];
+      }
+    }
+    uint8_t* out = &img.rgba[4 * size_t{i}];
+    for (int j = 0; j < 4; ++j) out[j] = to_byte(static_cast<float>(sum[j] / count));
+  };
+  c.run([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, pixels.size(), 64),
+        [&](const tbb::blocked_range<size_t>& r) {
+          RTCIntersectContext ctx;
+          rtcInitIntersectContext(&ctx);
+          ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+          alignas(64) RTCRayHit16 rh;
+          alignas(64) int valid[16];
+          for (size_t k = r.begin(); k < r.end(); ++k) one(pixels[k], ctx, rh, valid);
+        },
+        tbb::simple_partitioner());
+  });
+  return pixels.size();
+}
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
+                     RenderTimings* timings) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  Result<std::unique_ptr<Context>> built = build(meshes, o);
+  if (!built) return built.error();
+  Context& c = **built;
+  const auto t1 = Clock::now();
+  Image img;
+  const bool aa = o.samples > 1;
+  std::vector<PixelHit> hits(aa ? size_t{o.width} * o.height : 0);
+  first_pass(c, o, img, aa ? hits.data() : nullptr);
+  const auto t2 = Clock::now();
+  uint64_t extra = 0;
+  if (aa || !o.supersample.empty()) {
+    std::vector<uint8_t> mask;
+    if (aa) discontinuities(c, img, hits, mask);
+    if (!o.supersample.empty()) {
+      mask.resize(o.supersample.size(), 0);
+      for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] || o.supersample[i];
+    }
+    extra = supersample(c, o, mask, img);
+  }
+  if (c.errors.code != RTC_ERROR_NONE) return embree_error(c.errors, "tracing rays");
   if (timings) {
     timings->build_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    timings->trace_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+    timings->trace_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    timings->antialias_ms = ms_since(t2);
+    timings->supersampled_pixels = extra;
+    timings->rays = uint64_t{o.width} * o.height + extra * o.samples * o.samples;
   }
   return img;
+}
+
+Result<std::array<Image, 2>> render_pair(std::span<const RenderMesh> a,
+                                         std::span<const RenderMesh> b, const RenderOptions& o) {
+  Result<std::unique_ptr<Context>> ca = build(a, o);
+  if (!ca) return ca.error();
+  Result<std::unique_ptr<Context>> cb = build(b, o);
+  if (!cb) return cb.error();
+  std::array<Image, 2> out;
+  std::vector<uint8_t> mask;
+  if (o.samples > 1) {
+    std::vector<PixelHit> hits(size_t{o.width} * o.height);
+    std::vector<uint8_t> mb;
+    first_pass(**ca, o, out[0], hits.data());
+    discontinuities(**ca, out[0], hits, mask);
+    first_pass(**cb, o, out[1], hits.data());
+    discontinuities(**cb, out[1], hits, mb);
+    for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] || mb[i];
+  } else {
+    first_pass(**ca, o, out[0], nullptr);
+    first_pass(**cb, o, out[1], nullptr);
+    mask.assign(size_t{o.width} * o.height, 0);
+  }
+  for (size_t i = 0; i < o.supersample.size(); ++i) mask[i] = mask[i] || o.supersample[i];
+  supersample(**ca, o, mask, out[0]);
+  supersample(**cb, o, mask, out[1]);
+  if ((*ca)->errors.code != RTC_ERROR_NONE) return embree_error((*ca)->errors, "tracing rays");
+  if ((*cb)->errors.code != RTC_ERROR_NONE) return embree_error((*cb)->errors, "tracing rays");
+  return out;
+}
+
+Result<std::array<Image, 2>> render_pair(const Mesh& a, const Mesh& b,
+                                         const RenderOptions& options) {
+  for (const Mesh* m : {&a, &b})
+    for (const Instance& in : m->instances) {
+      const uint64_t end = uint64_t{in.first_triangle} + in.triangle_count;
+      if (end > m->triangle_count())
+        return Error{Status::kInvalidMesh, "an instance's triangle range is outside the triangles"};
+    }
+  const std::vector<RenderMesh> ma = render_meshes(a), mb = render_meshes(b);
+  return render_pair(ma, mb, options);
 }
 
 Result<Image> render(const Mesh& mesh, const RenderOptions& options,

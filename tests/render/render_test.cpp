@@ -5,9 +5,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -43,10 +46,35 @@ TEST(Render, SameBytesTwiceAndForOneOrTwoThreads) {
   const Image a = render_ok(m, o);
   const Image b = render_ok(m, o);
   o.threads = 2;
-  const Image c = render_ok(m, o);
+  RenderTimings tm;
+  Result<Image> rc = render(m, o, {}, &tm);
+  ASSERT_TRUE(rc.ok());
+  const Image c = std::move(*rc);
   ASSERT_EQ(a.rgba.size(), size_t{300} * 203 * 4);
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(a.rgba, c.rgba);
+  // Antialiased (the default): the silhouette was supersampled, the rest was not.
+  EXPECT_GT(tm.supersampled_pixels, 300u);
+  EXPECT_LT(tm.supersampled_pixels, size_t{300} * 203 / 5);
+  EXPECT_EQ(tm.rays, size_t{300} * 203 + tm.supersampled_pixels * 32 * 32);
+  // render_pair() of a mesh with itself: two equal images, equal to render()'s.
+  Result<std::array<Image, 2>> pair = render_pair(m, m, o);
+  ASSERT_TRUE(pair.ok());
+  EXPECT_EQ((*pair)[0].rgba, a.rgba);
+  EXPECT_EQ((*pair)[1].rgba, a.rgba);
+  // Wireframe and one sample per pixel: deterministic too, and different.
+  o.wireframe = true;
+  o.samples = 4;
+  const Image w1 = render_ok(m, o);
+  o.threads = 1;
+  EXPECT_EQ(render_ok(m, o).rgba, w1.rgba);
+  EXPECT_NE(w1.rgba, a.rgba);
+  o.samples = 1;
+  o.wireframe = false;
+  const Image one = render_ok(m, o);
+  EXPECT_NE(one.rgba, a.rgba);
+  o.threads = 2;
+  EXPECT_EQ(render_ok(m, o).rgba, one.rgba);
   Result<std::vector<uint8_t>> pa = encode_png(a), pc = encode_png(c);
   ASSERT_TRUE(pa.ok() && pc.ok());
   EXPECT_EQ(*pa, *pc);
@@ -72,13 +100,25 @@ TEST(Render, SphereSilhouetteAreaIsPiRSquared) {
   cam.eye = {0, 0, 5};
   cam.half_height = 1.25;
   o.camera = cam;
-  const Image img = render_ok(m, o);
+  o.samples = 1;
+  Image img = render_ok(m, o);
   size_t covered = 0;
   for (size_t i = 0; i < img.rgba.size(); i += 4)
     covered += img.rgba[i] != o.background[0] || img.rgba[i + 1] != o.background[1];
   const double r = 512 / 2.5;
   const double expected = std::numbers::pi * r * r;
   EXPECT_NEAR(static_cast<double>(covered), expected, 0.01 * expected);
+  // Antialiased, flat colour (ambient 1: every hit is 0.80 x 255 = 204 in red): the fractional
+  // coverage (242 - red) / (242 - 204) summed over the image is the disc's area, much closer.
+  o.samples = 32;
+  o.ambient = 1;
+  img = render_ok(m, o);
+  double area = 0;
+  for (size_t i = 0; i < img.rgba.size(); i += 4) area += (242.0 - img.rgba[i]) / (242.0 - 204.0);
+  // The mesh is a polygonal sphere: its projected area is a little below pi r^2 (subdivision 6:
+  // vertices on the sphere, chords inside it; 0.05% here).
+  EXPECT_NEAR(area, expected, 0.002 * expected);
+  EXPECT_LT(std::fabs(area - expected), std::fabs(static_cast<double>(covered) - expected) + 1);
   // The same framing through frame_camera: a box of diagonal 2 * 1.25 / 1.05 centred at 0.
   const double h = 1.25 / 1.05 / std::sqrt(3.0);
   Box box;
@@ -89,15 +129,22 @@ TEST(Render, SphereSilhouetteAreaIsPiRSquared) {
   EXPECT_NEAR(framed.forward[2], -1, 1e-12);
 }
 
-// A quad filling the view, textured with a 2x2 checker: each image quadrant shows its texel
-// (ambient 1: the shading does not change the colour).
+// A quad filling the view, textured with a 2x2 checker of 4x4-texel blocks: each image quadrant
+// shows its block's colour (ambient 1: the shading does not change the colour); between blocks
+// the bilinear filter blends in linear light.
 TEST(Render, TextureIsSampledAtTheUvs) {
   const std::vector<float> pos = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
   const std::vector<uint32_t> tris = {0, 1, 2, 0, 2, 3};
   const std::vector<float> uv = {0, 1, 1, 1, 1, 0, 0, 0};  // glTF: v down, image row 0 at v = 0
+  const std::array<std::array<uint8_t, 4>, 4> block = {
+      {{255, 0, 0, 255}, {0, 255, 0, 255}, {0, 0, 255, 255}, {255, 255, 0, 255}}};
   Image tex;
-  tex.width = tex.height = 2;
-  tex.rgba = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 0, 255};
+  tex.width = tex.height = 8;
+  for (uint32_t y = 0; y < 8; ++y)
+    for (uint32_t x = 0; x < 8; ++x) {
+      const auto& c = block[(y / 4) * 2 + x / 4];
+      tex.rgba.insert(tex.rgba.end(), c.begin(), c.end());
+    }
   RenderMesh rm;
   rm.positions = pos;
   rm.triangles = tris;
@@ -106,6 +153,7 @@ TEST(Render, TextureIsSampledAtTheUvs) {
   RenderOptions o;
   o.width = o.height = 64;
   o.ambient = 1;
+  o.samples = 1;  // the pixel centres' colours exactly
   Camera cam;
   cam.projection = Projection::kOrthographic;
   cam.eye = {0, 0, 3};
@@ -121,8 +169,66 @@ TEST(Render, TextureIsSampledAtTheUvs) {
   EXPECT_EQ(px(50, 10), (std::array<int, 3>{0, 255, 0}));    // top right: texel (1, 0)
   EXPECT_EQ(px(10, 50), (std::array<int, 3>{0, 0, 255}));    // bottom left: texel (0, 1)
   EXPECT_EQ(px(50, 50), (std::array<int, 3>{255, 255, 0}));  // bottom right: texel (1, 1)
-  rm.uv = {};                                                // a texture without uvs is refused
+  // Pixel 32's centre is at u = 32.5 / 64, texel coordinate 3.5625: red (texel 3) weight 0.4375,
+  // green (texel 4) 0.5625, blended in linear light: sRGB 177 and 198 (an sRGB-space blend would
+  // give 112 + 143 = 255).
+  const std::array<int, 3> edge = px(32, 10);
+  EXPECT_NEAR(edge[0], 177, 1);
+  EXPECT_NEAR(edge[1], 198, 1);
+  EXPECT_EQ(edge[2], 0);
+  rm.uv = {};  // a texture without uvs is refused
   EXPECT_EQ(render(std::span<const RenderMesh>(&rm, 1), o).status(), Status::kInvalidArgument);
+}
+
+// Wireframe: a quad [-1, 1]^2 of two triangles (diagonal from (-1, -1) to (1, 1)) seen head-on,
+// orthographic, 64 px for 2 units: along an image row the diagonal's line covers width x sqrt(2)
+// pixels; the triangles' insides keep the shading.
+TEST(Render, WireframeLinesHaveTheirPixelWidth) {
+  const std::vector<float> pos = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+  const std::vector<uint32_t> tris = {0, 1, 2, 0, 2, 3};
+  RenderMesh rm;
+  rm.positions = pos;
+  rm.triangles = tris;
+  for (const float width : {1.0f, 4.0f}) {
+    SCOPED_TRACE(width);
+    RenderOptions o;
+    o.width = o.height = 64;
+    o.samples = 1;
+    o.wireframe = true;
+    o.wire_width = width;
+    Camera cam;
+    cam.projection = Projection::kOrthographic;
+    cam.eye = {0, 0, 3};
+    cam.half_height = 1.2f;  // the quad spans 64 / 1.2 = 53.3 px
+    o.camera = cam;
+    Result<Image> img = render(std::span<const RenderMesh>(&rm, 1), o);
+    ASSERT_TRUE(img.ok()) << img.error().message;
+    const auto wire = static_cast<uint8_t>(std::lround(o.wire_color[0] * 255));
+    auto is_wire = [&](uint32_t x, uint32_t y) {
+      return img->rgba[4 * (size_t{y} * 64 + x)] == wire;
+    };
+    for (uint32_t y : {20u, 32u, 44u}) {
+      // Only the diagonal crosses the middle columns 14..49 of these rows.
+      int count = 0;
+      for (uint32_t x = 14; x < 50; ++x) count += is_wire(x, y);
+      EXPECT_NEAR(count, width * std::sqrt(2.0), 1.0) << "row " << y;
+    }
+    EXPECT_FALSE(is_wire(40, 20));  // inside a triangle
+    EXPECT_TRUE(is_wire(32, 5));  // the quad's top edge, y = 1: row 32 - 26.7 = 5.3
+    // Perspective: the same line width in pixels at another distance (the quad twice as far).
+    o.camera.reset();
+    o.view = View{0, 0};
+    const Image near = *render(std::span<const RenderMesh>(&rm, 1), o);
+    o.zoom = 0.5;  // the same eye, a field twice as wide: the quad half as big
+    const Image far = *render(std::span<const RenderMesh>(&rm, 1), o);
+    auto row_count = [&](const Image& im, uint32_t y) {
+      int c = 0;
+      for (uint32_t x = 0; x < 64; ++x) c += im.rgba[4 * (size_t{y} * 64 + x)] == wire;
+      return c;
+    };
+    // Row 32 crosses the diagonal once and the left and right edges: 3 lines in both.
+    EXPECT_NEAR(row_count(near, 32), row_count(far, 32), 3.0);
+  }
 }
 
 TEST(Render, ParseView) {
@@ -208,59 +314,120 @@ TEST(Compare, GeometryOfItselfIsZeroAndAKnownShiftIsMeasured) {
             Status::kInvalidArgument);
 }
 
-// Encoding at the default settings, seen at 1024 x 1024 (issue 12). The issue's promise "no pixel
-// changes by more than 1/255" does not hold for a one-sample-per-pixel render at any tolerance that
-// stores data: a shift of ~0.05 px moves a silhouette or crease across some pixel centre, and that
-// pixel switches between mesh and background (measured: 41..155 of 1,048,576 pixels, up to
-// 192/255). Until the promise is settled (antialiasing plus a smaller default tolerance, or a
-// different metric; see the issue note), this asserts what does hold and why: the change is
-// confined to edge pixels. A default-tolerance shift is < 2^-13 of the diagonal, ~1/16 px here, so
-// at most ~1/16 of the silhouette's few thousand pixels can flip: fewer than 0.1% of the image
-// differ by more than 1/255, and PSNR stays above 40 dB. The strict figures are printed on failure.
-TEST(Compare, EncodeAtDefaultToleranceChangesOnlyEdgePixelsAt1024) {
-  for (const char* name : {"sphere.obj", "cube.obj", "vase.obj", "bulb.obj", "log.obj"}) {
+// A pseudo-random payload filling the whole capacity of `m` at `settings` (default: the
+// reservoir's default), as the issue's promise test writes it.
+Mesh encoded_full(const Mesh& m, std::optional<ReservoirSettings> settings, EmbedCapacity& cap) {
+  Mesh e = m;
+  EmbedOptions eo;
+  eo.settings = settings;
+  cap = embed_capacity(e.positions, eo);
+  const uint64_t body = max_record_body_bytes(cap.capacity_bits, 4);
+  EXPECT_GT(body, 0u);
+  std::mt19937 rng(12);
+  std::vector<uint8_t> bytes(body);
+  for (uint8_t& b : bytes) b = static_cast<uint8_t>(rng());
+  Result<WriteReport> rep = embed(e.positions, {make_blob_record("fill", std::move(bytes))}, eo);
+  EXPECT_TRUE(rep.ok()) << (rep.ok() ? "" : rep.error().message);
+  EXPECT_NE(e.positions, m.positions);
+  return e;
+}
+
+// The tolerance setting 2^(floor(log2 diagonal) + shift) of `m` (what default_settings() gives
+// for kDefaultToleranceShift == shift).
+ReservoirSettings settings_at_shift(const Mesh& m, int shift) {
+  const Reservoir res(m.positions);
+  const PositionStats& st = res.stats();
+  const int t = std::ilogb(st.diagonal) + shift;
+  return ReservoirSettings::tolerance(std::clamp(t - st.e_ref, -kMaxToleranceOffset, 0));
+}
+
+ImageDiff pair_diff(const Mesh& a, const Mesh& b, const RenderOptions& o) {
+  Result<std::array<Image, 2>> r = render_pair(a, b, o);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  if (!r) return {};
+  Result<ImageDiff> d = compare_images((*r)[0], (*r)[1]);
+  EXPECT_TRUE(d.ok());
+  return d.ok() ? std::move(*d) : ImageDiff{};
+}
+
+const char* const kGenerated[] = {"sphere.obj", "cube.obj", "vase.obj", "bulb.obj", "log.obj"};
+
+// The default-tolerance promise (issue 12): after encoding at the DEFAULT settings, compare at
+// 1024 x 1024 (default view, default antialiasing, both images sampled alike: render_pair()) on
+// every generated mesh changes no channel of any pixel by more than 1/255. If this fails, the
+// default tolerance (kDefaultToleranceShift, core/reservoir.hpp) is wrong, not the test.
+TEST(Compare, EncodeAtDefaultToleranceIsInvisibleAt1024) {
+  for (const char* name : kGenerated) {
     SCOPED_TRACE(name);
     const Mesh m = data_mesh(name);
-    Mesh e = m;
-    const EmbedCapacity cap = embed_capacity(e.positions);
-    const uint64_t body = max_record_body_bytes(cap.capacity_bits, 4);
-    ASSERT_GT(body, 0u);
-    std::mt19937 rng(12);
-    std::vector<uint8_t> bytes(body);
-    for (uint8_t& b : bytes) b = static_cast<uint8_t>(rng());
-    Result<WriteReport> rep = embed(e.positions, {make_blob_record("fill", std::move(bytes))});
-    ASSERT_TRUE(rep.ok()) << rep.error().message;
-    ASSERT_NE(e.positions, m.positions);
-    RenderOptions o;  // 1024 x 1024, iso
-    const Image a = render_ok(m, o), b = render_ok(e, o);
-    Result<ImageDiff> d = compare_images(a, b);
-    ASSERT_TRUE(d.ok());
+    EmbedCapacity cap;
+    const Mesh e = encoded_full(m, std::nullopt, cap);
+    EXPECT_EQ(cap.settings, Reservoir(m.positions).default_settings());
+    const ImageDiff d = pair_diff(m, e, RenderOptions{});
     Result<GeometryDiff> g = compare_geometry(m.positions, e.positions, m.triangles);
     ASSERT_TRUE(g.ok());
-    RecordProperty(std::string(name) + "_max_pixel_diff", static_cast<int>(d->max_abs));
-    // For the message: pixels that are background in one image only (the silhouette moved across
-    // a pixel centre), and the largest difference where both images hit the mesh.
-    size_t coverage_flips = 0;
-    uint32_t max_both_hit = 0;
-    for (size_t i = 0; i < a.rgba.size(); i += 4) {
-      const bool ha = std::memcmp(&a.rgba[i], o.background.data(), 4) != 0;
-      const bool hb = std::memcmp(&b.rgba[i], o.background.data(), 4) != 0;
-      if (ha != hb) ++coverage_flips;
-      if (ha && hb)
-        for (size_t c = 0; c < 3; ++c)
-          max_both_hit = std::max<uint32_t>(
-              max_both_hit,
-              static_cast<uint32_t>(std::abs(int{a.rgba[i + c]} - int{b.rgba[i + c]})));
+    RecordProperty(std::string(name) + "_max_pixel_diff", static_cast<int>(d.max_abs));
+    EXPECT_LE(d.max_abs, 1u) << d.pixels_over_1 << " pixels differ by more than 1/255 (mean "
+                             << d.mean_abs << ", PSNR " << d.psnr_db << " dB); max displacement "
+                             << g->max_relative_to_diagonal << " of the diagonal; settings "
+                             << cap.settings.describe(cap.e_ref) << ", " << cap.capacity_bits / 8
+                             << " bytes";
+  }
+}
+
+// Files written with the earlier default (tolerance 2^(floor(log2 diagonal) - 14), before the
+// default was lowered for the promise above) still read: the container header stores its
+// settings, so locate() finds them whatever the current default is, and a new record added to
+// such a mesh keeps them.
+TEST(Compare, FilesWithTheOldDefaultToleranceStillDecode) {
+  for (const char* name : kGenerated) {
+    SCOPED_TRACE(name);
+    const Mesh m = data_mesh(name);
+    const ReservoirSettings old = settings_at_shift(m, -14);
+    ASSERT_NE(old, Reservoir(m.positions).default_settings());
+    EmbedCapacity cap;
+    Mesh e = encoded_full(m, old, cap);
+    EXPECT_EQ(cap.settings, old);
+    Result<LocatedPayload> p = locate(e.positions);
+    ASSERT_TRUE(p.ok()) << p.error().message;
+    EXPECT_EQ(p->container.settings, old);
+    Result<Record> r = extract_record(e.positions, "fill");
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_EQ(r->body.size(), max_record_body_bytes(cap.capacity_bits, 4));
+    // Replacing the record (no settings given) keeps the file's settings, not the new default.
+    Result<WriteReport> rep = embed(e.positions, {make_blob_record("fill", {1, 2, 3})});
+    ASSERT_TRUE(rep.ok()) << rep.error().message;
+    EXPECT_EQ(rep->settings, old);
+    Result<Record> again = extract_record(e.positions, "fill");
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(again->body, (std::vector<uint8_t>{1, 2, 3}));
+  }
+}
+
+// The measurement behind kDefaultToleranceShift (docs/render.md): max pixel difference at
+// 1024 x 1024 after a full pseudo-random payload at tolerance shifts -14..-22, for every generated
+// mesh, at the default antialiasing. Slow (about a minute); run with
+// --gtest_also_run_disabled_tests --gtest_filter='*ToleranceSweep*'.
+TEST(Compare, DISABLED_ToleranceSweep) {
+  RenderOptions o;
+  if (const char* s = std::getenv("SWEEP_SAMPLES")) o.samples = static_cast<uint32_t>(std::atoi(s));
+  if (const char* v = std::getenv("SWEEP_VIEW")) o.view = *parse_view(v);
+  const int first = std::getenv("SWEEP_FIRST") ? std::atoi(std::getenv("SWEEP_FIRST")) : -14;
+  for (const char* name : kGenerated) {
+    const Mesh m = data_mesh(name);
+    const int last = std::getenv("SWEEP_LAST") ? std::atoi(std::getenv("SWEEP_LAST")) : -22;
+    for (int shift = first; shift >= last; --shift) {
+      EmbedCapacity cap;
+      const ReservoirSettings s = settings_at_shift(m, shift);
+      const Mesh e = encoded_full(m, s, cap);
+      const ImageDiff d = pair_diff(m, e, o);
+      std::printf("%s shift %d (%s): %llu bytes, max %u, over1 %llu, mean %.4f, PSNR %.1f\n", name,
+                  shift, s.describe(cap.e_ref).c_str(),
+                  static_cast<unsigned long long>(cap.capacity_bits / 8), d.max_abs,
+                  static_cast<unsigned long long>(d.pixels_over_1), d.mean_abs, d.psnr_db);
+      std::fflush(stdout);
+      if (d.max_abs <= 1 && shift < -16 && first == -14) break;
     }
-    const double pixels = static_cast<double>(a.width) * static_cast<double>(a.height);
-    EXPECT_TRUE(static_cast<double>(d->pixels_over_1) < 1e-3 * pixels && d->psnr_db > 40.0)
-        << d->pixels_over_1 << " pixels differ by more than 1/255 (mean " << d->mean_abs
-        << ", PSNR " << d->psnr_db << " dB; " << coverage_flips
-        << " silhouette pixels flipped, max " << max_both_hit
-        << "/255 where both hit); max displacement " << g->max_displacement << " ("
-        << g->max_relative_to_diagonal << " of the diagonal, " << g->max_relative_to_edge
-        << " of the shortest edge), normals up to " << g->max_normal_change_deg
-        << " degrees; settings " << cap.settings.describe(cap.e_ref);
   }
 }
 

@@ -1,9 +1,10 @@
-// meshbits render FILE -o IMAGE.png [--view V] [--size WxH] [--ao[=bake]] [--fragments]
-//   [--explode D] ...
+// meshbits render FILE -o IMAGE.png [--view V] [--size WxH] [--samples N] [--ao[=bake]]
+//   [--fragments [--explode D]] [--texture] [--wireframe [--wire-width W] | --wireframe-free] ...
 // meshbits compare A B [-o DIFF.png] [--json] [--view V] [--size WxH] [--max-pixel-diff N]
 // parse -> call (render(), compare_images(), compare_geometry(): render/render.hpp) -> print.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -29,6 +30,7 @@ struct ViewArgs {
   double zoom = 1;
   bool ortho = false;
   unsigned threads = 0;
+  uint32_t samples = RenderOptions{}.samples;
 };
 
 void add_view_flags(CLI::App& cmd, ViewArgs& v) {
@@ -40,6 +42,10 @@ void add_view_flags(CLI::App& cmd, ViewArgs& v) {
       ->capture_default_str();
   cmd.add_flag("--ortho", v.ortho, "Orthographic projection instead of a 30 degree perspective");
   cmd.add_option("--threads", v.threads, "Worker threads (0 = all); never changes the pixels");
+  cmd.add_option("--samples", v.samples,
+                 "Antialiasing: N x N samples on each edge pixel (1 = one sample per pixel)")
+      ->check(CLI::Range(1, 32))
+      ->capture_default_str();
 }
 
 bool parse_u32(std::string_view s, uint32_t& out) {
@@ -75,6 +81,7 @@ std::optional<RenderOptions> render_options(const ViewArgs& v, int& code) {
   o.zoom = v.zoom;
   o.projection = v.ortho ? Projection::kOrthographic : Projection::kPerspective;
   o.threads = v.threads;
+  o.samples = v.samples;
   return o;
 }
 
@@ -102,8 +109,103 @@ struct RenderArgs {
   std::string input, output, ao, name;
   ViewArgs view;
   double explode = 0;
-  bool fragments = false, wireframe_free = false, json = false, quiet = false;
+  float wire_width = 1;
+  bool fragments = false, wireframe = false, wireframe_free = false, texture = false, json = false,
+       quiet = false;
 };
+
+// What --texture draws: the file's triangles split by material, each part with its base colour
+// texture (corner UVs of its TEXCOORD_n) or its base colour factor. The spans point into `*this`.
+struct TexturedScene {
+  std::vector<Image> images;  // one per material (empty when it has no texture)
+  std::vector<std::vector<uint32_t>> triangles;
+  std::vector<std::vector<float>> corner_uv;
+  std::vector<RenderMesh> meshes;
+  size_t textured = 0;  // parts drawn with a texture
+};
+
+// Fills `out` from the file's materials() and surface_attributes(); kUnsupported when no
+// material has a readable base colour texture with its texture coordinates.
+Result<void> textured_scene(const MeshFile& file, std::span<const float> ao, TexturedScene& out) {
+  Result<std::vector<MaterialInfo>> mats = file.materials();
+  if (!mats) return mats.error();
+  Result<SurfaceAttributes> attrs = file.surface_attributes();
+  if (!attrs) return attrs.error();
+  const Mesh& mesh = file.mesh();
+  const size_t nt = mesh.triangle_count();
+  out.images.resize(mats->size());
+  std::vector<const AttributeChannel*> uv(mats->size(), nullptr);
+  for (size_t i = 0; i < mats->size(); ++i) {
+    const MaterialInfo& m = (*mats)[i];
+    if (m.base_color_texcoord < 0 || m.width == 0 || m.height == 0 ||
+        m.rgba.size() != size_t{m.width} * m.height * 4)
+      continue;
+    const AttributeChannel* c = attrs->find("TEXCOORD_" + std::to_string(m.base_color_texcoord));
+    if (!c || c->components != 2 || c->element_count() != 3 * nt) continue;
+    uv[i] = c;
+    out.images[i].width = m.width;
+    out.images[i].height = m.height;
+    out.images[i].rgba = m.rgba;
+  }
+  // Parts: per instance (the whole mesh when there are none), per material, in material order.
+  std::vector<RenderMesh> placed = render_meshes(mesh, ao);
+  std::vector<std::pair<size_t, size_t>> ranges;  // first triangle, count
+  if (mesh.instances.empty()) {
+    ranges.emplace_back(0, nt);
+  } else {
+    for (const Instance& in : mesh.instances)
+      ranges.emplace_back(in.first_triangle, in.triangle_count);
+  }
+  out.meshes.clear();
+  struct Part {
+    size_t instance;
+    int32_t material;
+  };
+  std::vector<Part> parts;
+  for (size_t r = 0; r < ranges.size() && r < placed.size(); ++r) {
+    std::vector<int32_t> seen;
+    for (size_t t = ranges[r].first; t < ranges[r].first + ranges[r].second; ++t) {
+      const int32_t m = attrs->materials.empty() ? kNoMaterial : attrs->materials[t];
+      if (std::find(seen.begin(), seen.end(), m) == seen.end()) seen.push_back(m);
+    }
+    std::sort(seen.begin(), seen.end());
+    for (int32_t m : seen) parts.push_back({r, m});
+  }
+  out.triangles.assign(parts.size(), {});
+  out.corner_uv.assign(parts.size(), {});
+  for (size_t p = 0; p < parts.size(); ++p) {
+    const auto [r, m] = parts[p];
+    const bool known = m >= 0 && static_cast<size_t>(m) < mats->size();
+    const AttributeChannel* c = known ? uv[static_cast<size_t>(m)] : nullptr;
+    for (size_t t = ranges[r].first; t < ranges[r].first + ranges[r].second; ++t) {
+      const int32_t tm = attrs->materials.empty() ? kNoMaterial : attrs->materials[t];
+      if (tm != m) continue;
+      out.triangles[p].insert(out.triangles[p].end(), &mesh.triangles[3 * t],
+                              &mesh.triangles[3 * t] + 3);
+      if (c)
+        out.corner_uv[p].insert(out.corner_uv[p].end(), &c->values[6 * t], &c->values[6 * t] + 6);
+    }
+    RenderMesh rm = placed[r];
+    rm.triangles = out.triangles[p];
+    if (known) {
+      const MaterialInfo& mi = (*mats)[static_cast<size_t>(m)];
+      if (c) {
+        rm.corner_uv = out.corner_uv[p];
+        rm.texture = &out.images[static_cast<size_t>(m)];
+        rm.texture_factor = mi.base_color;
+        ++out.textured;
+      } else {
+        for (size_t j = 0; j < 3; ++j) rm.color[j] = linear_to_srgb(mi.base_color[j]);
+      }
+    }
+    out.meshes.push_back(rm);
+  }
+  if (out.textured == 0)
+    return Error{Status::kUnsupported,
+                 "--texture: no material has a readable base colour texture with its texture "
+                 "coordinates"};
+  return {};
+}
 
 int run_render(const RenderArgs& a) {
   int code = kExitOk;
@@ -115,6 +217,13 @@ int run_render(const RenderArgs& a) {
   if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1000)
     return usage_error("--explode must be a finite factor of the mesh's diagonal, at most 1000");
   if (a.explode != 0 && !a.fragments) return usage_error("--explode needs --fragments");
+  if (a.texture && a.fragments) return usage_error("--texture and --fragments cannot be combined");
+  if (a.wireframe && a.wireframe_free)
+    return usage_error("--wireframe and --wireframe-free cannot be combined");
+  if (!(a.wire_width >= 0.25f && a.wire_width <= 16))
+    return usage_error("--wire-width must be 0.25..16 pixels");
+  o->wireframe = a.wireframe;
+  o->wire_width = a.wire_width;
   if (std::filesystem::path(a.output).extension() != ".png" && a.output != "-" &&
       a.output.rfind("/dev/", 0) != 0)
     return usage_error("-o must name a .png file, got '" + a.output + "'");
@@ -173,8 +282,20 @@ int run_render(const RenderArgs& a) {
       ao = std::move(*baked);
       what = "shaded x baked float AO";
     }
-    image = render(mesh, *o, ao);
+    if (a.texture) {
+      TexturedScene scene;
+      if (Result<void> t = textured_scene(*file, ao, scene); !t)
+        return fail(a.input, t.error(),
+                    "a glTF with a baseColorTexture and its TEXCOORD_n, or an OBJ with vt and an "
+                    "MTL map_Kd");
+      what += ", " + std::to_string(scene.textured) + " textured part" +
+              (scene.textured == 1 ? "" : "s");
+      image = render(scene.meshes, *o);
+    } else {
+      image = render(mesh, *o, ao);
+    }
   }
+  if (a.wireframe) what += ", wireframe";
   if (!image) return fail(a.input, image.error());
   if (int w = write_png(a.output, *image, file->input_files()); w != kExitOk) return w;
   if (a.json) {
@@ -247,12 +368,11 @@ int run_compare(const CompareArgs& c, const CLI::App& cmd) {
     if (!check_finite(c.b, fb->mesh().positions, code)) return code;
     // One camera for both: framed on A.
     o->frame = scene_box(fa->mesh());
-    Result<Image> ra = render(fa->mesh(), *o);
-    if (!ra) return fail(c.a, ra.error());
-    Result<Image> rb = render(fb->mesh(), *o);
-    if (!rb) return fail(c.b, rb.error());
-    ia = std::move(*ra);
-    ib = std::move(*rb);
+    // Both antialiased at the same pixels and sample points (the union of their edge pixels).
+    Result<std::array<Image, 2>> r = render_pair(fa->mesh(), fb->mesh(), *o);
+    if (!r) return fail(c.a + " / " + c.b, r.error());
+    ia = std::move((*r)[0]);
+    ib = std::move((*r)[1]);
   }
   Result<ImageDiff> d = compare_images(*ia, *ib);
   if (!d) return fail(c.b, d.error());
@@ -351,8 +471,13 @@ void add_render(CLI::App& app, Commands& out) {
   cmd->add_option("--explode", a->explode,
                   "With --fragments: explode factor of the diagonal, as in meshbits fracture");
   cmd->add_option("--name", a->name, "AO or fracture record to use (default: the only one)");
+  cmd->add_flag("--texture", a->texture,
+                "Draw the base colour textures (glTF baseColorTexture, OBJ map_Kd) at their UVs");
+  cmd->add_flag("--wireframe", a->wireframe, "Draw the triangle edges over the shading");
+  cmd->add_option("--wire-width", a->wire_width, "With --wireframe: line width in pixels")
+      ->capture_default_str();
   cmd->add_flag("--wireframe-free", a->wireframe_free,
-                "Shaded surfaces only (the default and only mode: no edges are drawn)");
+                "Shaded surfaces only, no edges (the default)");
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing on success");
   out.push_back({cmd, [a] { return run_render(*a); }});

@@ -2,9 +2,10 @@
 // and a number (docs/render.md).
 //
 // render() traces one primary ray per pixel with Embree 3 (16-ray packets, TBB over tiles) through
-// an auto-framed camera and shades the hit with smooth vertex normals, one directional light and
-// an ambient term, optionally multiplied by per-vertex ambient occlusion or a base-colour
-// texture. compare_images() and compare_geometry() measure what an encode changed.
+// an auto-framed camera, supersamples the pixels on discontinuities (antialiasing), and shades the
+// hit with smooth vertex normals, one directional light and an ambient term, optionally multiplied
+// by per-vertex ambient occlusion or a base-colour texture. compare_images() and compare_geometry()
+// measure what an encode changed.
 //
 // Conventions: right-handed world, +y up. Views are given as azimuth/elevation of the camera
 // around the framed box: front = camera on +z looking at -z (azimuth 0, elevation 0), side =
@@ -75,6 +76,11 @@ Camera frame_camera(const Box& box, const View& view, uint32_t width, uint32_t h
 // exactly as render() traces it (float32). For tests and the benchmark's reference loop.
 void camera_ray(const Camera& camera, uint32_t width, uint32_t height, uint32_t x, uint32_t y,
                 float origin[3], float direction[3]);
+// The ray through image point (px, py) in pixel units (pixel (x, y) covers [x, x+1) x [y, y+1);
+// its centre is (x + 0.5, y + 0.5), where this gives exactly camera_ray()'s ray). Antialiasing
+// samples use it.
+void camera_ray_at(const Camera& camera, uint32_t width, uint32_t height, double px, double py,
+                   float origin[3], float direction[3]);
 
 // ---- images ------------------------------------------------------------------------------------
 
@@ -106,10 +112,17 @@ struct RenderMesh {
   std::span<const uint8_t> interior;
   std::array<float, 3> interior_color{0.93f, 0.62f, 0.35f};
   std::span<const float> vertex_ao;  // optional, one per vertex, 0..1: multiplies the shading
-  // Optional texture: u,v per vertex (glTF TEXCOORD_0: v down), and the base-colour image it
-  // samples (nearest texel, repeat wrapping), which then replaces `color`.
+  // Optional texture: u,v per vertex (glTF TEXCOORD_n: v down, image row 0 at v = 0), and the
+  // base-colour image it samples, which then replaces `color`: bilinear between the four nearest
+  // texel centres, repeat wrapping, filtered in linear light (the texels are sRGB: decoded,
+  // blended, encoded back), then times the shading like `color`.
   std::span<const float> uv;
+  // Or per triangle corner: 6 values per triangle (u, v of its 3 corners), as a file's
+  // SurfaceAttributes hold them (UV seams kept). Give uv or corner_uv, not both.
+  std::span<const float> corner_uv;
   const Image* texture = nullptr;
+  // Multiplies the texel in linear light (glTF baseColorFactor), before the sRGB encoding.
+  std::array<float, 4> texture_factor{1, 1, 1, 1};
 };
 
 struct RenderOptions {
@@ -126,22 +139,61 @@ struct RenderOptions {
   float ambient = 0.25f;  // shade = ambient + (1 - ambient) * max(0, n . light)
   std::array<uint8_t, 4> background{242, 242, 242, 255};
   unsigned threads = 0;  // 0 = all available; never changes the pixels
+  // Antialiasing (adaptive supersampling). A first pass traces one ray per pixel centre; a pixel
+  // whose value is discontinuous with one of its 4 neighbours (one hits and the other misses, they
+  // hit different drawables, their colours differ by more than 2/255 in a channel, or their depths
+  // by more than 1%) is traced again with samples x samples stratified samples (one jittered
+  // sample per cell of an N x N grid over the pixel, the jitter a fixed hash of the pixel and the
+  // cell, so equal in every render) and set to their mean (a box filter). 1 = one sample per
+  // pixel (no antialiasing). 1..32. The default, 32 (1024 rays on an edge pixel, so one ray that
+  // changes sides moves the pixel by at most 0.19/255), is what the default-tolerance promise was
+  // measured with (docs/render.md).
+  uint32_t samples = 32;
+  // Optional: width * height flags, nonzero = supersample this pixel too (whatever the first pass
+  // finds). render_pair() passes the union of both inputs' masks, so both images are sampled at
+  // the same points. Empty = none.
+  std::span<const uint8_t> supersample;
+  // Wireframe: triangle edges drawn over the shading in `wire_color`, `wire_width` pixels wide on
+  // the screen (the hit point, placed by Embree's barycentrics, and the triangle's corners are
+  // projected to the image; a hit within wire_width / 2 pixels of a projected edge is on the
+  // line), so the width is the same at every distance and angle. Off by default (the CLI's
+  // --wireframe-free).
+  bool wireframe = false;
+  float wire_width = 1.0f;  // pixels, 0.25..16
+  std::array<float, 3> wire_color{0.10f, 0.10f, 0.12f};
 };
 
 // Renders the meshes (two-sided, smooth-shaded) into a width x height RGBA8 image. Deterministic:
 // the pixels depend only on the inputs and options (not on `threads` or scheduling): every pixel
-// is computed once by one thread from its own ray. Cost: an Embree BVH build (~100 bytes per
-// triangle) plus one ray per pixel, traced 16 at a time (4x4 pixel blocks) in 32x32 tiles with TBB.
+// is computed once by one thread from its own rays. Cost: an Embree BVH build (~100 bytes per
+// triangle) plus one ray per pixel, traced 16 at a time (4x4 pixel blocks) in 32x32 tiles with TBB,
+// plus samples^2 rays per discontinuity pixel (a few percent of the image for a framed mesh;
+// 12 bytes per pixel for the first pass's hit records when samples > 1).
 // Errors: kInvalidArgument (image size outside 1..16384, a NaN option, span sizes that do not
 // match), kInvalidMesh (non-finite positions or transforms, indices out of range),
 // kUnsupported (Embree could not start).
 // Wall-clock milliseconds of render()'s phases, filled when a pointer is given.
 struct RenderTimings {
-  double build_ms = 0;  // world positions, normals, Embree BVH
-  double trace_ms = 0;  // rays, rtcIntersect16, shading, pixels
+  double build_ms = 0;      // world positions, normals, Embree BVH
+  double trace_ms = 0;      // first pass: one ray per pixel, rtcIntersect16, shading, pixels
+  double antialias_ms = 0;  // discontinuity mask and the supersampled pixels
+  uint64_t supersampled_pixels = 0;  // pixels traced with samples x samples rays
+  uint64_t rays = 0;                 // all primary rays traced
 };
 Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& options = {},
                      RenderTimings* timings = nullptr);
+
+// Renders two scenes under the same options (frame them with options.frame or options.camera, or
+// both are framed on their own box) so that their images can be compared: each pixel that either
+// render supersamples is supersampled in both, at the same sample points (the union of the two
+// discontinuity masks, plus options.supersample). Without that, a pixel antialiased in one image
+// only would differ by its filter, not by the geometry. Same guarantees and errors as render();
+// cost: two renders plus one extra mask pass each.
+Result<std::array<Image, 2>> render_pair(std::span<const RenderMesh> a,
+                                         std::span<const RenderMesh> b,
+                                         const RenderOptions& options = {});
+Result<std::array<Image, 2>> render_pair(const Mesh& a, const Mesh& b,
+                                         const RenderOptions& options = {});
 
 // A Mesh as loaded (Mesh::instances placed; no instances: one identity instance over every
 // triangle), optionally with per-vertex AO (one value per vertex of mesh.positions, or empty).
@@ -154,6 +206,10 @@ Box scene_box(const Mesh& mesh);
 
 // The meshes render(const Mesh&) draws: one RenderMesh per instance (transform set).
 std::vector<RenderMesh> render_meshes(const Mesh& mesh, std::span<const float> vertex_ao = {});
+
+// The sRGB encoding (IEC 61966-2-1) of a linear value, clamped to 0..1: what a texture's texels
+// are blended back into, and how a file's linear base colour factor becomes a RenderMesh colour.
+float linear_to_srgb(float linear);
 
 // A distinct colour for fragment `i` (golden-angle hues), linear 0..1.
 std::array<float, 3> fragment_color(size_t i);

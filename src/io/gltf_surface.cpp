@@ -320,7 +320,9 @@ Result<SurfaceAttributes> gltf_surface_attributes(const MeshFileState& s) {
                       : kNoMaterial);
       for (AttributeChannel& c : out.channels) {
         auto it = p.attributes.find(c.name);
-        if (it == p.attributes.end()) continue;
+        if (it == p.attributes.end() || it->second < 0 ||
+            static_cast<size_t>(it->second) >= m.accessors.size())
+          continue;
         const tinygltf::Accessor& acc = m.accessors[static_cast<size_t>(it->second)];
         if (draco(p) && acc.bufferView < 0) continue;
         auto values = reader.floats(it->second, c.name + " of " + what);

@@ -241,6 +241,13 @@ bool several_transforms(const Mesh& m) {
   return false;
 }
 
+// The names of a fragment's attribute channels (--json).
+nlohmann::json attribute_names(const FragmentMesh& f) {
+  nlohmann::json names = nlohmann::json::array();
+  for (const AttributeChannel& c : f.attributes) names.push_back(c.name);
+  return names;
+}
+
 // `message` ends in "(records: ...)": the hint goes inside those parentheses.
 std::string with_hint_in_parentheses(std::string message, const std::string& hint) {
   if (!message.empty() && message.back() == ')') {
@@ -374,6 +381,7 @@ int run_fracture(const FractureArgs& a) {
                                 {"interior_triangles", interior},
                                 {"vertices", out[i].positions.size() / 3},
                                 {"offset", out[i].offset},
+                                {"attributes", attribute_names(out[i])},
                                 {"part", d->parts[i]},
                                 {"sealed", d->sealed[i] != 0}});
     }

@@ -726,4 +726,42 @@ TEST(WriteFragments, ObjSourceTextureIsReferenced) {
   EXPECT_EQ((*mats)[0].rgba, pixels_of(2, 2, 1));
 }
 
+TEST(SurfaceAttributes, BadAttributeDataIsAnErrorNotACrash) {
+  TempDir dir;
+  // A TEXCOORD_0 accessor with fewer elements than the indices need: kParseError naming it.
+  Textured t = textured_gltf(png_of(2, 2, 0), false);
+  t.j["accessors"][2]["count"] = 2;
+  const fs::path short_uv = dir.path() / "short.glb";
+  write_glb(short_uv, t);
+  auto file = MeshFile::load(short_uv);
+  ASSERT_TRUE(file) << file.error().message;
+  auto a = file->surface_attributes();
+  ASSERT_FALSE(a);
+  EXPECT_EQ(a.status(), Status::kParseError);
+  EXPECT_NE(a.error().message.find("TEXCOORD_0"), std::string::npos) << a.error().message;
+  // Random byte changes of a textured GLB: whatever loads is read and written without a crash
+  // (the ASan build runs this).
+  const fs::path good = dir.path() / "good.glb";
+  write_glb(good, textured_gltf(png_of(4, 4, 5), false));
+  const std::string bytes = slurp_text(good);
+  uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<size_t>(state >> 33);
+  };
+  size_t loaded = 0;
+  for (int round = 0; round < 300; ++round) {
+    std::string b = bytes;
+    for (int k = 0; k < 1 + round % 4; ++k) b[next() % b.size()] = static_cast<char>(next());
+    auto f = MeshFile::load_memory(std::vector<uint8_t>(b.begin(), b.end()), FileFormat::kGlb, {});
+    if (!f) continue;
+    ++loaded;
+    (void)f->surface_attributes();
+    (void)f->materials();
+    (void)f->check_static();
+    (void)write_fragments(*f, dir.path() / "g.glb", quad_fragments());
+  }
+  EXPECT_GT(loaded, 20u);
+}
+
 }  // namespace

@@ -221,12 +221,19 @@ Result<SourceLook> gltf_look(const MeshFileState& s) {
     im.erase("bufferView");
     look.image_data.push_back(std::move(d));
   }
-  auto mats = gltf_materials(s);  // names, factors (the texture decode is not needed)
   for (size_t i = 0; i < look.materials.size(); ++i) {
     const json& m = look.materials[i];
-    look.names.push_back(m.value("name", std::string()));
+    look.names.push_back(m.is_object() && m.contains("name") && m["name"].is_string()
+                             ? m["name"].get<std::string>()
+                             : std::string());
     std::array<float, 4> c{1, 1, 1, 1};
-    if (mats && i < mats->size()) c = (*mats)[i].base_color;
+    if (m.is_object() && m.contains("pbrMetallicRoughness") &&
+        m["pbrMetallicRoughness"].is_object() &&
+        m["pbrMetallicRoughness"].contains("baseColorFactor")) {
+      const json& f = m["pbrMetallicRoughness"]["baseColorFactor"];
+      for (size_t k = 0; k < 4 && f.is_array() && k < f.size(); ++k)
+        if (f[k].is_number()) c[k] = f[k].get<float>();
+    }
     look.base_color.push_back(c);
     int image = -1;
     if (m.contains("pbrMetallicRoughness") &&
@@ -637,9 +644,9 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
 
 }  // namespace
 
-Result<void> write_fragments_impl(const MeshFileState& s, const fs::path& out,
-                                  const std::vector<FragmentMesh>& fragments,
-                                  const FragmentWriteOptions& options) {
+Result<void> write_fragments_checked(const MeshFileState& s, const fs::path& out,
+                                     const std::vector<FragmentMesh>& fragments,
+                                     const FragmentWriteOptions& options) {
   auto format = format_from_extension(out);
   if (!format) return Error{Status::kInvalidArgument, format.error().message};
   Result<SourceLook> look = s.gltf ? gltf_look(s) : obj_look(s);
@@ -662,6 +669,19 @@ Result<void> write_fragments_impl(const MeshFileState& s, const fs::path& out,
   if (*format == FileFormat::kObj)
     return write_obj_fragments(s, out, fragments, std::move(*look), options, protect);
   return write_gltf_fragments(s, out, *format, fragments, std::move(*look), options, protect);
+}
+
+Result<void> write_fragments_impl(const MeshFileState& s, const fs::path& out,
+                                  const std::vector<FragmentMesh>& fragments,
+                                  const FragmentWriteOptions& options) {
+  // The source's material JSON was accepted by tinygltf but is read here with nlohmann: a value
+  // of an unexpected type is a parse error of the source, never an exception out of the library.
+  try {
+    return write_fragments_checked(s, out, fragments, options);
+  } catch (const json::exception& e) {
+    return Error{Status::kParseError,
+                 file_prefix(s.path) + "materials, textures or images: " + e.what()};
+  }
 }
 
 }  // namespace meshbits::detail

@@ -26,16 +26,14 @@ target_link_libraries(meshbits PRIVATE meshbits_io meshbits_ao meshbits_fracture
   meshbits_render
   CLI11::CLI11 nlohmann_json::nlohmann_json meshbits_warnings)
 target_compile_definitions(meshbits PRIVATE MESHBITS_VERSION="${PROJECT_VERSION}")
-if(MESHBITS_SANITIZE)
-  # The sanitizer build compiles six of these files as one TU, which instantiates CLI11's and
-  # nlohmann-json's templates once (eight of them as one TU: 233 -> 72 CPU-s at -O1 ASan+UBSan).
-  # cmd_ao.cpp, cmd_fracture.cpp and cmd_render.cpp compile apart (the first two both define
-  # ms_since()). The files of the group must not clash in their anonymous namespaces.
-  set_target_properties(meshbits PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
-  set_source_files_properties(tools/meshbits/main.cpp tools/meshbits/cli.cpp tools/meshbits/cmd_info.cpp
-    tools/meshbits/cmd_embed.cpp tools/meshbits/cmd_extract.cpp tools/meshbits/cmd_decode.cpp
-    TARGET_DIRECTORY meshbits PROPERTIES UNITY_GROUP cli)
-endif()
+# Six of these files compile as one TU, which instantiates CLI11's and nlohmann-json's templates
+# once: 86 -> 24 CPU-s at -O3, 233 -> 72 CPU-s for eight of them in the ASan+UBSan build (-O1).
+# cmd_ao.cpp, cmd_fracture.cpp and cmd_render.cpp compile apart (the first two both define
+# ms_since()). The files of the group must not clash in their anonymous namespaces.
+set_target_properties(meshbits PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(tools/meshbits/main.cpp tools/meshbits/cli.cpp tools/meshbits/cmd_info.cpp
+  tools/meshbits/cmd_embed.cpp tools/meshbits/cmd_extract.cpp tools/meshbits/cmd_decode.cpp
+  TARGET_DIRECTORY meshbits PROPERTIES UNITY_GROUP cli)
 
 if(MESHBITS_BUILD_TESTS)
   meshbits_add_cli_test(cli_test SOURCES tests/cli/cli_test.cpp LIBS meshbits_io)

@@ -764,4 +764,32 @@ TEST(SurfaceAttributes, BadAttributeDataIsAnErrorNotACrash) {
   EXPECT_GT(loaded, 20u);
 }
 
+TEST(SurfaceAttributes, SparseAttributeSubstitutionsApply) {
+  TempDir dir;
+  Textured t = textured_gltf(png_of(2, 2, 0), false);
+  // TEXCOORD_0 element 3 replaced by (0, 1) through a sparse substitution.
+  while (t.bin.size() % 4) t.bin.push_back(0);
+  const size_t at = t.bin.size();
+  const uint16_t sparse[] = {3, 0, 0, 65535};  // index 3 (padded to 4 bytes), then the value
+  t.bin.insert(t.bin.end(), reinterpret_cast<const uint8_t*>(sparse),
+               reinterpret_cast<const uint8_t*>(sparse) + sizeof sparse);
+  t.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at}, {"byteLength", 2}});
+  t.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at + 4}, {"byteLength", 4}});
+  t.j["accessors"][2]["sparse"] = {{"count", 1},
+                                   {"indices", {{"bufferView", 5}, {"componentType", 5123}}},
+                                   {"values", {{"bufferView", 6}}}};
+  const fs::path glb = dir.path() / "sparse.glb";
+  write_glb(glb, t);
+  auto file = MeshFile::load(glb);
+  ASSERT_TRUE(file) << file.error().message;
+  auto a = file->surface_attributes();
+  ASSERT_TRUE(a) << a.error().message;
+  const AttributeChannel* uv = a->find("TEXCOORD_0");
+  ASSERT_NE(uv, nullptr);
+  // Strip triangle 1 is elements (1, 3, 2): its second corner is the substituted element.
+  EXPECT_EQ(uv->values[8], 0.0f);
+  EXPECT_EQ(uv->values[9], 1.0f);
+  EXPECT_EQ(uv->values[6], 1.0f);  // element 1 unchanged
+}
+
 }  // namespace

@@ -113,7 +113,7 @@ payload_study() {  # payload_study MESH LABEL DEST CLOSE_ZOOM
   } >> "$table"
   for k in 0 default 4 8 12 16 20; do
     local enc=$tmp/${label}_$k.${mesh##*.}
-    if (( k == 0 )); then
+    if [[ $k == 0 ]]; then
       cp "$mesh" "$enc"
     else
       local n; n=$(fill_bytes "$mesh" "$k")

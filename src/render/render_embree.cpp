@@ -694,6 +694,7 @@ void jitter(uint32_t x, uint32_t y, uint32_t cell, double& jx, double& jy) {
 uint64_t supersample(Context& c, const RenderOptions& o, const std::vector<uint8_t>& mask,
                      Image& img) {
   std::vector<uint32_t> pixels;
+  if (o.samples <= 1) return 0;  // one sample per pixel: the first pass's centre sample stays
   for (size_t i = 0; i < mask.size(); ++i)
     if (mask[i]) pixels.push_back(static_cast<uint32_t>(i));
   const uint32_t n = o.samples, count = n * n;

@@ -151,7 +151,7 @@ struct RenderOptions {
   uint32_t samples = 32;
   // Optional: width * height flags, nonzero = supersample this pixel too (whatever the first pass
   // finds). render_pair() passes the union of both inputs' masks, so both images are sampled at
-  // the same points. Empty = none.
+  // the same points. Empty = none. Ignored when samples == 1.
   std::span<const uint8_t> supersample;
   // Wireframe: triangle edges drawn over the shading in `wire_color`, `wire_width` pixels wide on
   // the screen (the hit point, placed by Embree's barycentrics, and the triangle's corners are

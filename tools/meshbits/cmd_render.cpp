@@ -153,9 +153,14 @@ Result<void> textured_scene(const MeshFile& file, std::span<const float> ao, Tex
   if (mesh.instances.empty()) {
     ranges.emplace_back(0, nt);
   } else {
-    for (const Instance& in : mesh.instances)
+    for (const Instance& in : mesh.instances) {
+      if (uint64_t{in.first_triangle} + in.triangle_count > nt)
+        return Error{Status::kInvalidMesh, "an instance's triangle range is outside the triangles"};
       ranges.emplace_back(in.first_triangle, in.triangle_count);
+    }
   }
+  if (!attrs->materials.empty() && attrs->materials.size() != nt)
+    return Error{Status::kInvalidMesh, "the surface attributes do not match the triangles"};
   out.meshes.clear();
   struct Part {
     size_t instance;

@@ -168,7 +168,7 @@ struct RenderOptions {
 // is computed once by one thread from its own rays. Cost: an Embree BVH build (~100 bytes per
 // triangle) plus one ray per pixel, traced 16 at a time (4x4 pixel blocks) in 32x32 tiles with TBB,
 // plus samples^2 rays per discontinuity pixel (a few percent of the image for a framed mesh;
-// 12 bytes per pixel for the first pass's hit records when samples > 1).
+// 9 bytes per pixel for the first pass's hit records and the mask when samples > 1).
 // Errors: kInvalidArgument (image size outside 1..16384, a NaN option, span sizes that do not
 // match), kInvalidMesh (non-finite positions or transforms, indices out of range),
 // kUnsupported (Embree could not start).

@@ -407,7 +407,8 @@ TEST(Compare, FilesWithTheOldDefaultToleranceStillDecode) {
 // The measurement behind kDefaultToleranceShift (docs/render.md): max pixel difference at
 // 1024 x 1024 after a full pseudo-random payload at tolerance shifts -14..-22, for every generated
 // mesh, at the default antialiasing. Slow (about a minute); run with
-// --gtest_also_run_disabled_tests --gtest_filter='*ToleranceSweep*'.
+// --gtest_also_run_disabled_tests --gtest_filter='*ToleranceSweep*'. Environment: SWEEP_SAMPLES (samples
+// per axis), SWEEP_FIRST and SWEEP_LAST (shifts, default -14 and -22), SWEEP_VIEW (a --view).
 TEST(Compare, DISABLED_ToleranceSweep) {
   RenderOptions o;
   if (const char* s = std::getenv("SWEEP_SAMPLES")) o.samples = static_cast<uint32_t>(std::atoi(s));

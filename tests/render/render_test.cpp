@@ -214,7 +214,7 @@ TEST(Render, WireframeLinesHaveTheirPixelWidth) {
       EXPECT_NEAR(count, width * std::sqrt(2.0), 1.0) << "row " << y;
     }
     EXPECT_FALSE(is_wire(40, 20));  // inside a triangle
-    EXPECT_TRUE(is_wire(32, 5));  // the quad's top edge, y = 1: row 32 - 26.7 = 5.3
+    EXPECT_TRUE(is_wire(32, 5));    // the quad's top edge, y = 1: row 32 - 26.7 = 5.3
     // Perspective: the same line width in pixels at another distance (the quad twice as far).
     o.camera.reset();
     o.view = View{0, 0};
@@ -407,8 +407,9 @@ TEST(Compare, FilesWithTheOldDefaultToleranceStillDecode) {
 // The measurement behind kDefaultToleranceShift (docs/render.md): max pixel difference at
 // 1024 x 1024 after a full pseudo-random payload at tolerance shifts -14..-22, for every generated
 // mesh, at the default antialiasing. Slow (about a minute); run with
-// --gtest_also_run_disabled_tests --gtest_filter='*ToleranceSweep*'. Environment: SWEEP_SAMPLES (samples
-// per axis), SWEEP_FIRST and SWEEP_LAST (shifts, default -14 and -22), SWEEP_VIEW (a --view).
+// --gtest_also_run_disabled_tests --gtest_filter='*ToleranceSweep*'. Environment: SWEEP_SAMPLES
+// (samples per axis), SWEEP_FIRST and SWEEP_LAST (shifts, default -14 and -22), SWEEP_VIEW (a
+// --view).
 TEST(Compare, DISABLED_ToleranceSweep) {
   RenderOptions o;
   if (const char* s = std::getenv("SWEEP_SAMPLES")) o.samples = static_cast<uint32_t>(std::atoi(s));

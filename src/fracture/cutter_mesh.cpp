@@ -316,7 +316,8 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
     slab->n = n;
     slab->cap_height = cap_height;
     slab->rows = rows;
-    slab->sheet.assign(m.positions.begin(), m.positions.begin() + 3 * std::ptrdiff_t{side} * side);
+    slab->sheet.assign(m.positions.begin(),
+                      m.positions.begin() + static_cast<std::ptrdiff_t>(3 * size_t{side} * side));
     const Vec3d helper = std::fabs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
     slab->e1 = cross(n, helper);
     slab->e1 = mul(slab->e1, 1 / norm(slab->e1));

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(meshbits VERSION 0.2.0 DESCRIPTION "Data hidden in the low mantissa bits of mesh positions"
+project(meshbits VERSION 0.3.0 DESCRIPTION "Data hidden in the low mantissa bits of mesh positions"
         HOMEPAGE_URL "https://github.com/meshbits/meshbits" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)

@@ -105,7 +105,7 @@ string(REPLACE ";" " " MESHBITS_CONFIG_COMPONENTS "${_meshbits_components}")
 set(MESHBITS_CONFIG_COMPONENT_LINES "${_meshbits_component_lines}")
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/meshbitsConfig.cmake.in
   ${PROJECT_BINARY_DIR}/meshbitsConfig.cmake INSTALL_DESTINATION ${MESHBITS_INSTALL_CMAKEDIR})
-# 0.2.x is compatible with 0.2.y: before 1.0 a minor version may change the API.
+# 0.3.x is compatible with 0.3.y: before 1.0 a minor version may change the API.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/meshbitsConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/meshbitsConfig.cmake ${PROJECT_BINARY_DIR}/meshbitsConfigVersion.cmake

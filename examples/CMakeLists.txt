@@ -31,7 +31,7 @@ else()
   if(EXAMPLES_FRACTURE)
     list(APPEND _components io boolean_cgal)
   endif()
-  find_package(meshbits 0.2 REQUIRED COMPONENTS ${_components})
+  find_package(meshbits 0.3 REQUIRED COMPONENTS ${_components})
 endif()
 
 # Runtime AO from an in-memory float array: decode_ao and encode_ao are inline (core only).

@@ -3,7 +3,7 @@
 #  1. installs the release build into a temporary prefix and checks what is there;
 #  2. builds examples/ against that prefix (find_package) and runs each program, checking its output;
 #  3. a core-only consumer of the prefix: find_package(meshbits COMPONENTS core) looks for no
-#     other package; a version outside 0.2.x is refused; pkg-config --cflags meshbits-core
+#     other package; a version outside 0.3.x is refused; pkg-config --cflags meshbits-core
 #     compiles the two core examples with a plain compiler command;
 #  4. builds examples/ again with meshbits added as a subdirectory (only the modules they use) and
 #     runs them; a core-only subproject configures with every heavy module off and no find_package.
@@ -106,10 +106,10 @@ cmake -S "$root/examples" -B "$tmp/core" "${cmake_args[@]}" -DCMAKE_PREFIX_PATH=
   --trace-expand --trace-redirect="$tmp/core.trace" >"$tmp/core.log" || { cat "$tmp/core.log"; fail "core-only configure"; }
 no_heavy_find "$tmp/core.trace"
 mkdir -p "$tmp/v1"
-printf 'cmake_minimum_required(VERSION 3.25)\nproject(v LANGUAGES NONE)\nfind_package(meshbits 0.3 COMPONENTS core)\nif(meshbits_FOUND)\n  message(FATAL_ERROR "0.3 accepted")\nendif()\n' \
+printf 'cmake_minimum_required(VERSION 3.25)\nproject(v LANGUAGES NONE)\nfind_package(meshbits 0.4 COMPONENTS core)\nif(meshbits_FOUND)\n  message(FATAL_ERROR "0.4 accepted")\nendif()\n' \
   >"$tmp/v1/CMakeLists.txt"
 cmake -S "$tmp/v1" -B "$tmp/v1/b" -DCMAKE_PREFIX_PATH="$prefix" >"$tmp/v1.log" 2>&1 ||
-  { cat "$tmp/v1.log"; fail "find_package(meshbits 0.3) was not refused"; }
+  { cat "$tmp/v1.log"; fail "find_package(meshbits 0.4) was not refused"; }
 export PKG_CONFIG_PATH=$prefix/share/pkgconfig
 cflags=$(pkg-config --cflags meshbits-core)
 [ "$(pkg-config --modversion meshbits-core)" = "$(sed -n 's/^Version: //p' "$prefix/share/pkgconfig/meshbits-core.pc")" ]

@@ -95,7 +95,7 @@ class Meshbits {
       ? new FinalizationRegistry((handle) => module._mb_payload_free(handle)) : null;
   }
 
-  /** "0.2.0": the C library's version. */
+  /** "0.3.0": the C library's version. */
   get version() { return this.#cstring(this.#m._mb_version_string()); }
   /** The container format version the library reads and writes. */
   get formatVersion() { return this.#m._mb_format_version(); }

@@ -64,14 +64,14 @@ extern "C" {
 
 /* The version of the library this header belongs to (the CMake project version). */
 #define MB_VERSION_MAJOR 0
-#define MB_VERSION_MINOR 2
+#define MB_VERSION_MINOR 3
 #define MB_VERSION_PATCH 0
 #define MB_VERSION ((MB_VERSION_MAJOR << 16) | (MB_VERSION_MINOR << 8) | MB_VERSION_PATCH)
 
 /* The linked library's version, MB_VERSION's encoding: compare with MB_VERSION to catch a header
  * and a library of different versions. Before 1.0 a minor version may change this API. */
 MB_API uint32_t mb_version(void);
-/* "0.2.0": static string. */
+/* "0.3.0": static string. */
 MB_API const char* mb_version_string(void);
 /* The container format version this library writes and reads (docs/format.md; 1). */
 MB_API uint32_t mb_format_version(void);
@@ -363,7 +363,7 @@ typedef struct mb_record_input {
 /* Options; all zero = the defaults. */
 typedef struct mb_embed_options {
   mb_settings settings; /* MB_SETTINGS_AUTO (0): the existing container's, else the default
-                           tolerance (at most 2^-14 of the bounding-box diagonal) */
+                           tolerance (at most 2^-21 of the bounding-box diagonal) */
   int replace_all;      /* nonzero: drop every record already in the mesh */
   int discard_damaged;  /* nonzero: overwrite a payload that cannot be read instead of failing */
 } mb_embed_options;

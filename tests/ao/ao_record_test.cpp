@@ -487,7 +487,7 @@ TEST(AoRecord, DocumentedExampleBytes) {
   }
   const Reservoir res(xyz);
   // The documented example is at tolerance 2^-14 (docs/format.md section 9: the default before
-  // session 6; today's default holds only 72 bits here).
+  // meshbits 0.3; today's default holds only 72 bits here).
   const ReservoirSettings settings = testing::previous_default_settings(res.stats());
   const Layout lay = res.layout(settings);
   ASSERT_EQ(lay.group_count(), 8u);

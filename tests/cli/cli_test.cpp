@@ -293,7 +293,7 @@ TEST(Cli, EveryFloatMeshOfTheSharedDataRoundTrips) {
     }
     ++done;
   }
-  // The default tolerance holds ~3 bits per axis since session 6 (was 10, docs/render.md): 9 more
+  // The default tolerance holds ~3 bits per axis since meshbits 0.3 (was 10, docs/render.md): 9 more
   // tiny samples (a payload under 2 bytes) are too small for it than before.
   EXPECT_GE(done, 14u);
   EXPECT_GE(refused, 4u);

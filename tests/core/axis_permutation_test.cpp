@@ -191,7 +191,7 @@ TEST(Locate, NoPayloadUnderAnyPermutation) {
 
 TEST(Locate, ADamagedRelabelledPayloadIsReportedWithItsAxes) {
   std::vector<float> enc =
-      // At 2^-14 (the default before session 6): at today's 3-bit default another relabelling,
+      // At 2^-14 (the default before meshbits 0.3): at today's 3-bit default another relabelling,
       // (x, z, y), reads a valid header first and the message names that one.
       embedded_mesh(3000, 12, make_blob_record("b", std::vector<uint8_t>(200, 7)), true);
   // Damage a record bit (not the header): the checksum fails under the permutation that reads it.

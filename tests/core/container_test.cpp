@@ -225,7 +225,7 @@ TEST(Payload, TooLargeIsRefusedAndChangesNothing) {
   ASSERT_EQ(w.status(), Status::kDoesNotFit);
   EXPECT_NE(w.error().message.find("needs"), std::string::npos);
   EXPECT_EQ(std::memcmp(p.data(), before.data(), p.size() * 4), 0);
-  // A few bytes do fit into the 24-vertex box at 2^-14 (240 bits; the default since session 6,
+  // A few bytes do fit into the 24-vertex box at 2^-14 (240 bits; the default since meshbits 0.3,
   // 2^-21, holds only 72).
   EmbedOptions dense;
   dense.settings = testing::previous_default_settings(p);

@@ -89,7 +89,7 @@ TEST(Redundancy, RoundTripsAndReportsTheLayout) {
 
 TEST(Redundancy, SurvivesDeletedVertices) {
   std::vector<float> p = seamed_sphere(64, 128);
-  // At 2^-14 (the default before session 6): today's 3-bit default gives this small mesh too few
+  // At 2^-14 (the default before meshbits 0.3): today's 3-bit default gives this small mesh too few
   // cells per symbol for 10% deleted vertices.
   EmbedOptions o = redundant();
   o.settings = testing::previous_default_settings(p);
@@ -129,7 +129,7 @@ TEST(Redundancy, RepairsOnePercentFlippedBits) {
 // repaired, by the Reed-Solomon code rather than by votes.
 TEST(Redundancy, ALargestContainerSurvivesDeletionAndFlips) {
   std::vector<float> p0 = random_points(8000, 4);
-  // Measured at 2^-14 (the default before session 6; at today's 3 bits per axis a group holds
+  // Measured at 2^-14 (the default before meshbits 0.3; at today's 3 bits per axis a group holds
   // fewer cells and one seed of six fails).
   const auto dense_redundant = [&p0] {
     EmbedOptions o;

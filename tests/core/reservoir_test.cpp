@@ -315,7 +315,7 @@ TEST(DefaultSettings, AreAboutThreeBitsOnAnOriginCentredMeshAndWithinTheDiagonal
   EXPECT_EQ(s.mode, ReservoirSettings::Mode::kTolerance);
   const Layout lay = r.layout(s);
   // The largest coordinates (|x| in [0.5, 1), here exactly 0.5) get 3 bits, the next binade 4
-  // (the default since session 6, 2^-21 of the diagonal: docs/render.md; it was 10 and 11).
+  // (the default since meshbits 0.3, 2^-21 of the diagonal: docs/render.md; it was 10 and 11).
   const WidthTable t = width_table(s, r.stats().e_ref);
   EXPECT_EQ(t[127 - 1], 3);
   EXPECT_EQ(t[127 - 2], 4);

@@ -1,4 +1,4 @@
-// Test-only: the default tolerance before session 6, 2^(floor(log2 diagonal) - 14) (10 bits on an
+// Test-only: the default tolerance before meshbits 0.3, 2^(floor(log2 diagonal) - 14) (10 bits on an
 // origin-centred mesh), for tests whose meshes need that capacity (the default became
 // 2^(floor(log2 diagonal) - 21) for the default-tolerance promise, docs/render.md). The same
 // rule as default_settings() (core/reservoir.hpp) with the old shift.

@@ -198,7 +198,8 @@ void add_embed(CLI::App& app, Commands& out) {
       "settings\n"
       "unless --tolerance/--bits is given, and their layout (plain or redundant) unless "
       "--redundancy is given.\n"
-      "Default tolerance: 2^(floor(log2(bbox diagonal)) - 14).");
+      "Default tolerance: 2^(floor(log2(bbox diagonal)) - 21), 3 bits on the largest coordinates "
+      "(invisible at 1024x1024; --tolerance 6.1e-5 x diagonal gives 2-3x the capacity).");
   out.push_back({cmd, [a, cmd] { return run_embed(*a, *cmd); }});
 }
 

@@ -48,7 +48,7 @@ inline constexpr int kMaxToleranceOffset = 22;
 // 2^-21 of the diagonal (about 3 bits on the largest coordinates of an origin-centred mesh). Set by
 // the default-tolerance promise (issue 12, docs/render.md): a full payload changes no pixel by
 // more than 1/255 in an antialiased 1024 x 1024 render; -20 is the largest shift that meets it on
-// every generated mesh, -21 keeps one step of margin. Until session 6 it was -14 (10 bits, 2^-14,
+// every generated mesh, -21 keeps one step of margin. Up to meshbits 0.2 it was -14 (10 bits, 2^-14,
 // ~0.06 px at 1024): such files still read (the header stores the settings); that denser setting
 // stays available explicitly (embed --tolerance / --bits, ReservoirSettings).
 inline constexpr int kDefaultToleranceShift = -21;

@@ -217,8 +217,12 @@ Result<EncodeFractureReport> encode_fracture(MeshRef mesh, const Recipe& recipe,
   Result<LocatedPayload> existing = read_payload(res);
   if (!existing.ok() && existing.status() != Status::kNoPayload && !options.discard_damaged)
     return failing(FractureStep::kPayload, existing.error());
-  const ReservoirSettings settings =
-      existing.ok() ? existing->container.settings : res.default_settings();
+  const ReservoirSettings settings = options.settings ? *options.settings
+                                     : existing.ok()    ? existing->container.settings
+                                                        : res.default_settings();
+  if (!settings.valid())
+    return failing(FractureStep::kOptions,
+                   Error{Status::kInvalidArgument, "invalid reservoir settings"});
   const BoundingBox frame = fracture_frame(res, settings);
 
   Result<Recipe> quantized = quantize(recipe, frame);

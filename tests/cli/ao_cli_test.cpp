@@ -200,6 +200,53 @@ TEST(AoCli, HelpListsTheCommands) {
   EXPECT_EQ(meshbits({"encode-ao", "x.obj", "-o", "y.obj", "--bias", "-1"}).code, 1);
 }
 
+// The default tolerance holds ~9 bits per group (docs/format.md section 2): 16-bit AO does not
+// fit, and --tolerance buys the room (at the visible cost the user chose); a container whose
+// other records are tied to its settings refuses new ones, and nothing is written either time.
+TEST(AoCli, EncodeAo_ToleranceGivesRoomForSixteenBitsAndIsRefusedOverTiedRecords) {
+  TempDir dir;
+  write_simple_obj(dir / "in.obj", crease_with_ball());
+  const std::string in = (dir / "in.obj").string(), out = (dir / "out.obj").string();
+  CliRun small = meshbits({"encode-ao", in, "-o", out, "--bits", "16", "--rays", "16"});
+  EXPECT_EQ(small.code, 4) << small.err;
+  EXPECT_NE(small.err.find("--tolerance"), std::string::npos) << small.err;
+  EXPECT_FALSE(fs::exists(out));
+  const Mesh loaded = load_mesh_in_process(dir / "in.obj");
+  const Reservoir res(loaded.positions);
+  const double eps = std::ldexp(res.stats().diagonal, -12);
+  std::ostringstream e;
+  e.precision(17);
+  e << eps;
+  CliRun ok = meshbits({"encode-ao", in, "-o", out, "--bits", "16", "--rays", "16", "--tolerance",
+                        e.str(), "--json"});
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(json_of(ok)["ao"]["bits"], 16);
+  // Every coordinate moved by at most the tolerance (rounded down to a power of two).
+  const Mesh encoded = load_mesh_in_process(out);
+  ASSERT_EQ(encoded.positions.size(), loaded.positions.size());
+  double worst = 0;
+  for (size_t i = 0; i < loaded.positions.size(); ++i)
+    worst = std::max(worst, std::fabs(double{encoded.positions[i]} - double{loaded.positions[i]}));
+  EXPECT_GT(worst, 0.0);
+  EXPECT_LE(worst, eps);
+  CliRun info = meshbits({"info", out, "--json"});
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("tolerance 2^"), std::string::npos) << info.out;
+  // A second AO record at other settings would leave the first one's groups wrong: refused.
+  const std::string again = (dir / "again.obj").string();
+  std::ostringstream coarser;
+  coarser.precision(17);
+  coarser << 4 * eps;
+  CliRun tied = meshbits({"encode-ao", out, "-o", again, "--name", "ao2", "--rays", "16",
+                          "--tolerance", coarser.str()});
+  EXPECT_NE(tied.code, 0);
+  EXPECT_NE(tied.err.find("tied to its current settings"), std::string::npos) << tied.err;
+  EXPECT_FALSE(fs::exists(again));
+  // Same settings (none given: the container's): a second record is added.
+  CliRun same = meshbits({"encode-ao", out, "-o", again, "--name", "ao2", "--rays", "16"});
+  EXPECT_EQ(same.code, 0) << same.err;
+}
+
 TEST(AoCli, EncodeDecode_ObjDecodedAoEqualsQuantizedBakeExactly) {
   TempDir dir;
   const Mesh input = crease_with_ball();
@@ -635,7 +682,7 @@ TEST(AoCli, SharedGltfSamplesDecodeToValidFiles) {
       EXPECT_TRUE(had.count(code)) << "new validator issue " << code;
     }
   }
-  // The default tolerance holds ~9 bits per group since session 6 (was 30, docs/render.md): more
+  // The default tolerance holds ~9 bits per group since meshbits 0.3 (was 30, docs/render.md): more
   // of the tiny samples (all under 100 vertices, checked above) are too small for 6-bit AO.
   EXPECT_GE(decoded, 5u);
   EXPECT_GE(refused, 4u);

@@ -274,6 +274,31 @@ TEST(FractureCli, OutputBytesAreIdenticalAcrossRunsAndThreadCounts) {
   expect_valid_gltf(dir / "a.glb");
 }
 
+// --tolerance sets the container's settings (a recipe that needs more room than the default
+// holds fits at a larger tolerance): the record reads back and breaks the mesh the same way.
+TEST(FractureCli, EncodeFracture_ToleranceSetsTheSettingsAndTheFragmentsFollow) {
+  TempDir dir;
+  const fs::path data = fs::path(MESHBITS_DATA_DIR);
+  const std::string mesh = (data / "meshes/cube.obj").string();
+  const std::string recipe = (data / "recipes/cube_crack_flat.json").string();
+  const std::string a = (dir / "a.obj").string(), b = (dir / "b.obj").string();
+  ASSERT_EQ(meshbits({"encode-fracture", mesh, recipe, "-o", a, "-q"}).code, 0);
+  CliRun enc = meshbits({"encode-fracture", mesh, recipe, "-o", b, "--tolerance", "1e-3", "-q"});
+  ASSERT_EQ(enc.code, 0) << enc.err;
+  CliRun info = meshbits({"info", b});
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("tolerance 2^-10"), std::string::npos) << info.out;  // 2^-10 <= 1e-3
+  EXPECT_NE(meshbits({"encode-fracture", mesh, recipe, "-o", (dir / "c.obj").string(),
+                      "--tolerance", "0"})
+                .code,
+            0);
+  EXPECT_FALSE(fs::exists(dir / "c.obj"));
+  ASSERT_EQ(meshbits({"fracture", a, "-o", (dir / "a.glb").string(), "-q"}).code, 0);
+  ASSERT_EQ(meshbits({"fracture", b, "-o", (dir / "b.glb").string(), "-q"}).code, 0);
+  EXPECT_EQ(read_fragments(dir / "a.glb").size(), 4u);
+  EXPECT_EQ(read_fragments(dir / "b.glb").size(), 4u);
+}
+
 TEST(FractureCli, ExplodeMovesNodesNotVertices) {
   TempDir dir;
   const fs::path data = fs::path(MESHBITS_DATA_DIR);

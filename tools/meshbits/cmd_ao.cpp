@@ -73,6 +73,7 @@ struct EncodeAoArgs {
   uint64_t seed = 0;
   float bias = AoOptions{}.bias;
   float max_distance = 0;
+  double tolerance = std::nan("");  // a number: --tolerance given
   unsigned threads = 0;
   bool fast = false, exact = false, replace_all = false, discard_damaged = false, overwrite = false,
        json = false, quiet = false;
@@ -99,7 +100,8 @@ AoStats stats_of(const AoRecord& r) {
 std::string encode_ao_hint(const Error& e) {
   switch (e.status) {
     case Status::kDoesNotFit:
-      return "use fewer --bits, or a mesh with more vertices; nothing was written";
+      return "use fewer --bits, a larger --tolerance, or a mesh with more vertices; nothing was "
+             "written";
     case Status::kChecksumMismatch:
     case Status::kTruncated:
     case Status::kMalformedRecord:
@@ -108,7 +110,9 @@ std::string encode_ao_hint(const Error& e) {
     case Status::kInvalidArgument:  // a name clash, or a name the container refuses
       return e.message.starts_with("already carries ")
                  ? "choose another --name, or --replace-all to drop every record"
-                 : "check --name";
+                 : e.message.starts_with("the mesh carries a ")
+                     ? "encode without --tolerance, or --replace-all to drop every record"
+                     : "check --name";
     default:
       return {};
   }
@@ -145,6 +149,11 @@ int run_encode_ao(EncodeAoArgs a) {
   opt.name = a.name;
   opt.replace_all = a.replace_all;
   opt.discard_damaged = a.discard_damaged;
+  if (!std::isnan(a.tolerance)) {
+    Result<ReservoirSettings> s = tolerance_settings(analyse_positions(file->positions()), a.tolerance);
+    if (!s) return fail(a.input, s.error());
+    opt.settings = *s;
+  }
   opt.bake.rays = a.rays;
   opt.bake.seed = a.seed;
   opt.bake.bias = a.bias;
@@ -289,6 +298,9 @@ void add_encode_ao(CLI::App& app, Commands& out) {
       ->check(CLI::Range(0u, 1024u));
   cmd->add_option("--name", a->name,
                   "Record name (default: ao; an AO record of that name is replaced)");
+  cmd->add_option("--tolerance", a->tolerance,
+                  "Max change per coordinate, in mesh units (rounded down to a power of two; "
+                  "default 2^-21 of the diagonal, or the container's settings)");
   add_record_write_flags(*cmd, a->replace_all, a->discard_damaged, a->overwrite);
   cmd->add_flag("--json", a->json, "Print the report as JSON on stdout");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress and no report on success");
@@ -297,7 +309,8 @@ void add_encode_ao(CLI::App& app, Commands& out) {
       "group,\n"
       "stored as round((2^bits - 1) * AO). Other records are kept, with the container's settings "
       "(the\n"
-      "default tolerance for a new container). Ctrl-C cancels (exit 130, nothing written).\n"
+      "default tolerance for a new container) unless --tolerance is given. Ctrl-C cancels (exit "
+      "130, nothing written).\n"
       "Exit codes: 2 unreadable or unusable mesh, 3 damaged payload, 4 the record does not fit.");
   out.push_back({cmd, [a] { return run_encode_ao(*a); }});
 }

@@ -108,6 +108,7 @@ void print_repair(const std::string& path, const MeshRepairReport& r, bool quiet
 
 struct EncodeArgs {
   std::string input, recipe, output, name = "fracture";
+  double tolerance = std::nan("");  // a number: --tolerance given
   bool report = false, json = false, overwrite = false, quiet = false, surface = false;
 };
 
@@ -125,8 +126,10 @@ int encode_error(const EncodeArgs& a, const MeshFile& file, const Error& e, Frac
       return fail_data(a.recipe, e);
     case FractureStep::kEmbed:
       if (e.status == Status::kDoesNotFit)
-        return fail_data(a.input, e, "the mesh is too small for this recipe: use fewer cutters");
-      if (e.status == Status::kInvalidArgument) return fail(a.input, e, "check --name");
+        return fail_data(a.input, e,
+                         "the mesh is too small for this recipe: use fewer cutters, or a larger "
+                         "--tolerance");
+      if (e.status == Status::kInvalidArgument) return fail(a.input, e, "check --name and --tolerance");
       return fail_data(a.input, e);
     default:
       return fail(a.input, e);
@@ -152,6 +155,11 @@ int run_encode(const EncodeArgs& a) {
   EncodeFractureOptions options;
   options.name = a.name;
   options.surface = a.surface;
+  if (!std::isnan(a.tolerance)) {
+    Result<ReservoirSettings> s = tolerance_settings(analyse_positions(file->positions()), a.tolerance);
+    if (!s) return fail(a.input, s.error());
+    options.settings = *s;
+  }
   FractureFailure failure;
   Result<EncodeFractureReport> rep =
       encode_fracture(file->ref(), *recipe, cgal_boolean_engine(), options, &failure);
@@ -225,13 +233,6 @@ struct FractureArgs {
   uint32_t threads = 0;
   bool json = false, quiet = false, overwrite = false, surface = false;
 };
-
-// DecodeFractureOptions::attributes where the library has it (it is added with issue 9's
-// attribute transfer; without it the fragments carry positions only).
-template <class Options>
-void set_attributes(Options& o, const SurfaceAttributes* a) {
-  if constexpr (requires { o.attributes = a; }) o.attributes = a;
-}
 
 // True when the mesh's instances place its triangles with more than one transform (several
 // nodes, GPU instancing, meshes under different nodes): write_fragments() uses the first.
@@ -327,7 +328,7 @@ int run_fracture(const FractureArgs& a) {
   options.fracture.threads = a.threads;
   options.explode = a.explode;
   options.surface = a.surface;
-  set_attributes(options, &*attributes);
+  options.attributes = &*attributes;
   FractureFailure failure;
   Result<DecodedFracture> d = decode_fracture(file->positions(), file->mesh().triangles,
                                               cgal_boolean_engine(), options, &failure);
@@ -438,6 +439,9 @@ void add_encode_fracture(CLI::App& app, Commands& out) {
       ->required();
   cmd->add_option("--name", a->name,
                   "Record name (default: fracture; a record of that name is replaced)");
+  cmd->add_option("--tolerance", a->tolerance,
+                  "Max change per coordinate, in mesh units (rounded down to a power of two; "
+                  "default 2^-21 of the diagonal, or the container's settings)");
   cmd->add_flag("--surface", a->surface,
                 "Accept parts that are not closed solids (open, self-intersecting): 'fracture "
                 "--surface' cuts them as open surfaces");
@@ -452,7 +456,7 @@ void add_encode_fracture(CLI::App& app, Commands& out) {
       "Coordinates are quantized in the mesh's frame (its bounding box with the payload bits "
       "cleared).\n"
       "Other records are kept, with the container's settings (default tolerance for a new "
-      "container).\n"
+      "container) unless --tolerance is given.\n"
       "Exit codes: 2 mesh or recipe error (the message names the JSON path), 3 damaged payload, 4 "
       "does not fit.");
   out.push_back({cmd, [a] { return run_encode(*a); }});

@@ -122,6 +122,11 @@ struct EncodeAoOptions {
   std::string name = std::string(kAoRecordDefaultName);
   bool replace_all = false;      // drop every record already in the mesh
   bool discard_damaged = false;  // overwrite a payload that is present but cannot be read
+  // Reservoir settings to write with (e.g. tolerance_settings(): a larger tolerance holds more
+  // bits, the default holds ~9 per vertex). Unset: the container's, else the default tolerance.
+  // Settings other than the container's are refused (kInvalidArgument) while it keeps another AO
+  // or fracture record, which is tied to its settings (replace_all drops them).
+  std::optional<ReservoirSettings> settings;
 };
 
 // What plan_ao() found: the fit check, made before any bake with the container exactly as it
@@ -185,7 +190,24 @@ inline Result<Planned> plan(MeshRef mesh, const EncodeAoOptions& o) {
     return R(existing.error());
   }
   Planned p;
-  p.plan.settings = existing ? existing->container.settings : res.default_settings();
+  p.plan.settings = o.settings ? *o.settings
+                  : existing ? existing->container.settings
+                             : res.default_settings();
+  if (!p.plan.settings.valid()) return R(Status::kInvalidArgument, "invalid reservoir settings");
+  if (existing && !o.replace_all && !(existing->container.settings == p.plan.settings)) {
+    for (const Record& r : existing->container.records) {
+      if (r.name != o.name && (r.type == RecordType::kAo || r.type == RecordType::kFracture)) {
+        std::string m = "the mesh carries a ";
+        m += record_type_name(r.type);
+        m += " record ('";
+        m += escape_name(r.name);
+        m += "') tied to its current settings (";
+        m += existing->container.settings.describe(res.stats().e_ref);
+        m += "), which cannot change while it is kept";
+        return R(Status::kInvalidArgument, m);
+      }
+    }
+  }
   p.plan.e_ref = res.stats().e_ref;
   p.plan.vertices = res.vertex_count();
   p.plan.new_container = !existing;

@@ -11,6 +11,7 @@
 // with probability about 46 x 2^-32.)
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <span>
@@ -210,6 +211,8 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
                                 : (existing_settings ? *existing_settings : res.default_settings());
   if (!c.settings.valid()) return R(Status::kInvalidArgument, "invalid reservoir settings");
   if (existing && !options.replace_all) c.records = existing->container.records;
+  std::vector<std::string> new_names;  // records the caller made for c.settings
+  for (const Record& r : records) new_names.push_back(r.name);
   for (Record& r : records) c.put(std::move(r));
   if (Result<void> v = validate(c); !v.ok()) return R(v.error());
 
@@ -220,7 +223,8 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
     // AO values are per group and fracture geometry is quantized in the masked bounding box: both
     // depend on the settings, so they cannot be carried over to other settings.
     for (const Record& r : c.records) {
-      if (r.type == RecordType::kAo || r.type == RecordType::kFracture) {
+      const bool kept = std::find(new_names.begin(), new_names.end(), r.name) == new_names.end();
+      if (kept && (r.type == RecordType::kAo || r.type == RecordType::kFracture)) {
         return R(Status::kInvalidArgument,
                  std::string("the mesh carries a ") + record_type_name(r.type) + " record ('" + r.name +
                      "') tied to its current settings (" + existing_settings->describe(res.stats().e_ref) +

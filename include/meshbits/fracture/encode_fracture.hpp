@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -67,6 +68,11 @@ struct EncodeFractureOptions {
   RecipeCutterOptions cutters;    // how the read-back check builds the cutters (as the decoder
                                   // will); engine nullptr: the `engine` argument
   bool discard_damaged = false;   // overwrite a damaged payload instead of failing (kPayload)
+  // Reservoir settings to write with (e.g. tolerance_settings(): a larger tolerance holds more
+  // bits). Unset: the container's, else the default tolerance. Settings other than the
+  // container's are refused (kEmbed, kInvalidArgument) while it keeps an AO or another fracture
+  // record, which is tied to its settings.
+  std::optional<ReservoirSettings> settings;
   // Surface mode: accept parts that are not closed solids (prepare_mesh(), PrepareMeshOptions::
   // surface); decode such a mesh with DecodeFractureOptions::surface.
   bool surface = false;

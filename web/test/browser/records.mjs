@@ -158,7 +158,14 @@ describe('records in the browser', () => {
       try {
         meshbits('encode-ao', input, '-o', encoded, '--rays', '16', '-q');
       } catch {
-        continue;  // no triangles, Draco, quantized: the CLI refuses it, so there is nothing to compare
+        // Too small for 6-bit AO at the default tolerance (2^-21 of the diagonal): the layouts are
+        // what this checks, so use the denser 2^-14 of the diagonal (docs/format.md section 2).
+        try {
+          const diagonal = JSON.parse(meshbits('info', input, '--json')).bounding_box.diagonal;
+          meshbits('encode-ao', input, '-o', encoded, '--rays', '16', '-q', '--tolerance', String(diagonal * 2 ** -14));
+        } catch {
+          continue;  // no triangles, Draco, quantized: the CLI refuses it, so there is nothing to compare
+        }
       }
       meshbits('decode', encoded, '-o', decoded);
       const want = readGltfFile(decoded);

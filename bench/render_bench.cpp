@@ -138,16 +138,17 @@ void BM_RenderVsBareEmbree(benchmark::State& state) {
       },
       5);
   double best_render = 1e30, best_trace = 1e30;
+  Image img;  // reused across frames, as a frame loop would (render_into)
   for (auto _ : state) {
     RenderTimings tm;
     const auto t0 = std::chrono::steady_clock::now();
-    Result<Image> img = render(m, o, {}, &tm);
+    Result<void> r = render_into(img, m, o, {}, &tm);
     const auto t1 = std::chrono::steady_clock::now();
-    if (!img) {
-      state.SkipWithError(img.error().message.c_str());
+    if (!r) {
+      state.SkipWithError(r.error().message.c_str());
       return;
     }
-    benchmark::DoNotOptimize(img->rgba.data());
+    benchmark::DoNotOptimize(img.rgba.data());
     best_render = std::min(best_render, std::chrono::duration<double>(t1 - t0).count());
     best_trace = std::min(best_trace, tm.trace_ms / 1e3);
   }

@@ -600,7 +600,10 @@ void init_lane(RTCRayHit16& rh, int lane, const float org[3], const float dir[3]
 void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) {
   img.width = o.width;
   img.height = o.height;
-  img.rgba.assign(size_t{o.width} * o.height * 4, 0);
+  // Every pixel is written below: an image of the right size is reused as it is (render_into()),
+  // which spares a frame loop the page faults of a fresh buffer (~20 ms at 1024 x 1024 here).
+  if (const size_t bytes = size_t{o.width} * o.height * 4; img.rgba.size() != bytes)
+    img.rgba.assign(bytes, 0);
   const uint32_t tiles_x = (o.width + kTile - 1) / kTile, tiles_y = (o.height + kTile - 1) / kTile;
   RTCScene traced = c.scene.get();
   const Shader& shader = c.shader;
@@ -749,15 +752,14 @@ double ms_since(std::chrono::steady_clock::time_point t) {
 
 }  // namespace
 
-Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
-                     RenderTimings* timings) {
+Result<void> render_into(Image& img, std::span<const RenderMesh> meshes, const RenderOptions& o,
+                         RenderTimings* timings) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   Result<std::unique_ptr<Context>> built = build(meshes, o);
   if (!built) return built.error();
   Context& c = **built;
   const auto t1 = Clock::now();
-  Image img;
   const bool aa = o.samples > 1;
   std::vector<PixelHit> hits(aa ? size_t{o.width} * o.height : 0);
   first_pass(c, o, img, aa ? hits.data() : nullptr);
@@ -780,6 +782,13 @@ Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
     timings->supersampled_pixels = extra;
     timings->rays = uint64_t{o.width} * o.height + extra * o.samples * o.samples;
   }
+  return {};
+}
+
+Result<Image> render(std::span<const RenderMesh> meshes, const RenderOptions& o,
+                     RenderTimings* timings) {
+  Image img;
+  if (Result<void> r = render_into(img, meshes, o, timings); !r) return r.error();
   return img;
 }
 
@@ -826,6 +835,13 @@ Result<std::array<Image, 2>> render_pair(const Mesh& a, const Mesh& b,
 
 Result<Image> render(const Mesh& mesh, const RenderOptions& options,
                      std::span<const float> vertex_ao, RenderTimings* timings) {
+  Image img;
+  if (Result<void> r = render_into(img, mesh, options, vertex_ao, timings); !r) return r.error();
+  return img;
+}
+
+Result<void> render_into(Image& image, const Mesh& mesh, const RenderOptions& options,
+                         std::span<const float> vertex_ao, RenderTimings* timings) {
   if (!vertex_ao.empty() && vertex_ao.size() != mesh.vertex_count())
     return Error{Status::kInvalidArgument, "vertex AO: one value per vertex expected"};
   for (const Instance& in : mesh.instances) {
@@ -834,7 +850,7 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& options,
       return Error{Status::kInvalidMesh, "an instance's triangle range is outside the triangles"};
   }
   const std::vector<RenderMesh> meshes = render_meshes(mesh, vertex_ao);
-  return render(meshes, options, timings);
+  return render_into(image, meshes, options, timings);
 }
 
 }  // namespace meshbits

@@ -200,6 +200,15 @@ Result<std::array<Image, 2>> render_pair(const Mesh& a, const Mesh& b,
 Result<Image> render(const Mesh& mesh, const RenderOptions& options = {},
                      std::span<const float> vertex_ao = {}, RenderTimings* timings = nullptr);
 
+// render() into `image`, reusing its pixel buffer when it already has options.width x height
+// (every pixel is overwritten): a loop rendering frames pays the page faults of a fresh buffer
+// once instead of per frame (~20 ms of a 1024 x 1024 frame on a VM where a fresh MB costs ~5 ms).
+// Same pixels, guarantees and errors as render(); on error `image` is unspecified.
+Result<void> render_into(Image& image, std::span<const RenderMesh> meshes,
+                         const RenderOptions& options = {}, RenderTimings* timings = nullptr);
+Result<void> render_into(Image& image, const Mesh& mesh, const RenderOptions& options = {},
+                         std::span<const float> vertex_ao = {}, RenderTimings* timings = nullptr);
+
 // The world-space box of the meshes as render() places them (empty box when there are none).
 Box scene_box(std::span<const RenderMesh> meshes);
 Box scene_box(const Mesh& mesh);

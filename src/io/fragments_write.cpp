@@ -158,6 +158,7 @@ struct SourceLook {
   std::vector<std::string> names;  // material names (for OBJ), unique
   std::vector<std::array<float, 4>> base_color;
   std::vector<int> base_texture_image;  // per material: image of the base colour texture, or -1
+  std::vector<fs::path> source_files;   // other files the source reads (its MTL files)
 };
 
 bool keep_extension(const std::string& e) {
@@ -248,7 +249,7 @@ Result<SourceLook> gltf_look(const MeshFileState& s) {
 
 Result<SourceLook> obj_look(const MeshFileState& s) {
   SourceLook look;
-  auto list = obj_material_list(s);
+  auto list = obj_material_list(s, &look.source_files);
   if (!list) return list.error();
   std::map<fs::path, size_t> image_of;
   for (const ObjMaterial& m : *list) {
@@ -560,7 +561,10 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
                   mtl.filename().string() + "\n";
   size_t base_v = 0, base_vt = 0, base_vn = 0;
   for (const FragmentMesh& fm : fragments) {
-    o += "o " + (fm.name.empty() ? std::string("fragment") : fm.name) + "\n";
+    std::string object = fm.name.empty() ? std::string("fragment") : fm.name;
+    for (char& c : object)  // one OBJ statement: a newline or '#' in a name would break it
+      if (c == '\n' || c == '\r' || c == '#') c = '_';
+    o += "o " + object + "\n";
     const size_t nv = fm.vertex_count();
     for (size_t v = 0; v < nv; ++v) {
       o += "v";
@@ -665,6 +669,7 @@ Result<void> write_fragments_checked(const MeshFileState& s, const fs::path& out
     }
     for (const SourceImage& d : look->image_data)
       if (!d.file.empty()) protect.push_back(d.file);
+    for (const fs::path& f : look->source_files) protect.push_back(f);
   }
   if (*format == FileFormat::kObj)
     return write_obj_fragments(s, out, fragments, std::move(*look), options, protect);

@@ -183,10 +183,10 @@ class Reader {
       if (!ib) return ib.error();
       auto vb = view_bytes(a.sparse.values.bufferView, what + " sparse values");
       if (!vb) return vb.error();
-      std::vector<uint32_t> idx(n);
       const size_t io = static_cast<size_t>(a.sparse.indices.byteOffset);
       if (io > ib->size() || (n > 0 && (ib->size() - io) / is < n))
         return bad(accessor, what, "has sparse indices that do not fit in their bufferView");
+      std::vector<uint32_t> idx(n);  // allocated once the file is known to hold them
       for (size_t i = 0; i < n; ++i) idx[i] = index_value(ib->data() + io + i * is, is);
       Result<void> r =
           read_elements(*vb, static_cast<size_t>(a.sparse.values.byteOffset), elem, n,
@@ -325,6 +325,14 @@ Result<SurfaceAttributes> gltf_surface_attributes(const MeshFileState& s) {
           continue;
         const tinygltf::Accessor& acc = m.accessors[static_cast<size_t>(it->second)];
         if (draco(p) && acc.bufferView < 0) continue;
+        // glTF: every attribute has POSITION's count (checked against the file at load). A larger
+        // count is refused before floats() allocates it (an accessor without a bufferView may
+        // claim any count).
+        if (acc.count > pos.count)
+          return Error{Status::kParseError,
+                       file_prefix(s.path) + c.name + " of " + what + " has " +
+                           std::to_string(acc.count) + " elements, more than POSITION's " +
+                           std::to_string(pos.count) + " (glTF requires the same count)"};
         auto values = reader.floats(it->second, c.name + " of " + what);
         if (!values) return values.error();
         const size_t nc = static_cast<size_t>(components_of(acc.type));

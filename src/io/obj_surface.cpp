@@ -98,6 +98,7 @@ struct ObjScan {
   std::vector<int64_t> corner_vt, corner_vn;  // per triangle corner, -1 none
   std::vector<int32_t> triangle_material;
   bool any_usemtl = false;
+  std::vector<fs::path> mtl_files;  // every MTL file the mtllib statements name
 };
 
 Result<ObjScan> scan(const MeshFileState& s, bool corners) {
@@ -126,8 +127,10 @@ Result<ObjScan> scan(const MeshFileState& s, bool corners) {
     if (key == "mtllib") {
       std::vector<std::string> words;
       for (size_t i = 1; i < tokens.size(); ++i) words.emplace_back(tok(i));
-      for (const fs::path& f : mtl_files(s, rest_of_line(d, tokens, 1), words))
+      for (const fs::path& f : mtl_files(s, rest_of_line(d, tokens, 1), words)) {
+        out.mtl_files.push_back(f);
         read_mtl(s, f, out.materials, index);
+      }
     } else if (key == "usemtl") {
       out.any_usemtl = true;
       const std::string name = rest_of_line(d, tokens, 1);
@@ -211,9 +214,11 @@ Result<ObjScan> scan(const MeshFileState& s, bool corners) {
 
 }  // namespace
 
-Result<std::vector<ObjMaterial>> obj_material_list(const MeshFileState& s) {
+Result<std::vector<ObjMaterial>> obj_material_list(const MeshFileState& s,
+                                                   std::vector<fs::path>* mtl_files) {
   auto r = scan(s, false);
   if (!r) return r.error();
+  if (mtl_files) *mtl_files = std::move(r->mtl_files);
   return std::move(r->materials);
 }
 

@@ -50,7 +50,9 @@ struct ObjMaterial {
   std::filesystem::path texture;  // map_Kd resolved, or empty
   std::string texture_error;      // why map_Kd could not be resolved
 };
-Result<std::vector<ObjMaterial>> obj_material_list(const MeshFileState& s);
+// `mtl_files` (optional) receives the MTL files the OBJ names (an output must never replace them).
+Result<std::vector<ObjMaterial>> obj_material_list(const MeshFileState& s,
+                                                   std::vector<std::filesystem::path>* mtl_files = nullptr);
 Result<SurfaceAttributes> obj_surface_attributes(const MeshFileState& s);
 Result<std::vector<MaterialInfo>> obj_materials(const MeshFileState& s);  // textures decoded
 

@@ -644,6 +644,33 @@ TEST(WriteFragments, RefusesExistingOutputsAndInputs) {
   EXPECT_FALSE(fs::exists(dir.path() / "bad.glb"));
 }
 
+// An OBJ source's MTL file is one of its inputs: an output whose sidecar .mtl would land on it is
+// refused even when replacing the output is allowed (the re-run rule), and nothing changes.
+TEST(WriteFragments, ObjSourceMtlIsNeverReplaced) {
+  TempDir dir;
+  const fs::path src = dir.path() / "a.obj", mtl = dir.path() / "b.mtl";
+  const std::string mtl_text = "newmtl skin\nKd 1 0 0\n\nnewmtl bone\nKd 0 1 0\n";
+  {
+    std::ofstream o(mtl);
+    o << mtl_text;
+    std::ofstream m(src);
+    m << "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl skin\nf 1 2 3\n"
+         "usemtl bone\nf 2 4 3\n";
+  }
+  auto file = MeshFile::load(src);
+  ASSERT_TRUE(file) << file.error().message;
+  const fs::path out = dir.path() / "b.obj";  // its sidecar is b.mtl, the source's
+  {
+    std::ofstream o(out);
+    o << "old\n";
+  }
+  auto w = write_fragments(*file, out, quad_fragments());
+  ASSERT_FALSE(w);
+  EXPECT_NE(w.error().message.find("b.mtl"), std::string::npos) << w.error().message;
+  EXPECT_EQ(slurp_text(mtl), mtl_text);
+  EXPECT_EQ(slurp_text(out), "old\n");
+}
+
 TEST(WriteFragments, ObjAndMtlParseBack) {
   TempDir dir;
   const fs::path src = dir.path() / "quad.glb";

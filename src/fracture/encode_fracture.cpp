@@ -413,12 +413,9 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
     const SolidMesh& f = fragments[i];
     FragmentMesh& fm = out.fragments[i];
     fm.name = fragment_name(i, fragments.size());
-    fm.positions.resize(f.positions.size());
-    for (size_t k = 0; k < f.positions.size(); ++k)
-      fm.positions[k] = static_cast<float>(f.positions[k]);
+    fm.positions = float_positions(f);
     fm.triangles = f.triangles;
-    fm.interior.resize(f.triangle_count());
-    for (size_t t = 0; t < f.triangle_count(); ++t) fm.interior[t] = f.is_interior(t) ? 1 : 0;
+    fm.interior = interior_flags(f);
     if (out.sealed[i]) centroid(f, origin, out.volumes[i]);
     const uint32_t p = out.parts[i];
     const bool alone = first_of_part[p + 1] - first_of_part[p] == 1;

@@ -4,8 +4,10 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <exception>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <utility>
 
@@ -30,19 +32,25 @@ struct FractureJob::State {
   void queue(size_t index, const SolidMesh& f) {  // called by fracture()'s workers
     FractureJobFragment out;
     out.index = index;
-    out.positions.resize(f.positions.size());
-    for (size_t k = 0; k < f.positions.size(); ++k)
-      out.positions[k] = static_cast<float>(f.positions[k]);
+    out.positions = float_positions(f);
     out.triangles = f.triangles;
-    out.interior.resize(f.triangle_count());
-    for (size_t t = 0; t < f.triangle_count(); ++t) out.interior[t] = f.is_interior(t) ? 1 : 0;
+    out.interior = interior_flags(f);
     const std::lock_guard lock(mutex);
     delivered.push_back(index);
     ready.push_back(std::move(out));
   }
 
   void run() {
-    Result<DecodedFracture> r = decode_fracture(positions, triangles, *engine, options);
+    // An exception (e.g. std::bad_alloc) must not escape the worker thread (std::terminate): it
+    // becomes the job's error, as the synchronous call would have thrown it to its caller.
+    Result<DecodedFracture> r = Error{Status::kUnsupported, "fracture job: not run"};
+    try {
+      r = decode_fracture(positions, triangles, *engine, options);
+    } catch (const std::exception& e) {
+      r = Error{Status::kUnsupported, std::string("fracture job: ").append(e.what())};
+    } catch (...) {
+      r = Error{Status::kUnsupported, "fracture job: unknown exception"};
+    }
     const std::lock_guard lock(mutex);
     if (r) {
       // What fracture() did not hand out as it went (surface-mode pieces), in index order.

@@ -39,8 +39,10 @@ struct FractureJobProgress {
 
 // One completed fragment, as take_fragments() hands it out. `index` is its final index in
 // result().fragments, and positions (float32), triangles and interior are exactly those of
-// result().fragments[index]; the rest of a FragmentMesh (name, offset, surface attributes and
-// materials) and the volumes come with result(). Fragments of a surface-mode part (not sealed)
+// result().fragments[index] without DecodeFractureOptions::attributes (with them, result() holds
+// the same geometry with vertices split along attribute seams, so its numbering differs); the
+// rest of a FragmentMesh (name, offset, surface attributes and materials) and the volumes come
+// with result(). An exception inside the worker ends the job as kFailed (kUnsupported). Fragments of a surface-mode part (not sealed)
 // are delivered when the job finishes.
 struct FractureJobFragment {
   size_t index = 0;

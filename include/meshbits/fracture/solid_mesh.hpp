@@ -170,11 +170,25 @@ inline SolidMesh solid_from_mesh(const Mesh& mesh) {
 // cut move by at most half an ulp of float32 (~6e-8 relative), which can make a sliver triangle
 // touch its neighbour: check_solid() the result if you need that guarantee. One instance covering
 // all triangles. O(vertices + triangles).
+// The solid's coordinates as float32 (each rounded to nearest; exact for a fracture() result,
+// whose coordinates are float values), one loop per element so GCC 12's SLP bug cannot drop a
+// rounding (STYLE.md).
+inline std::vector<float> float_positions(const SolidMesh& s) {
+  std::vector<float> out(s.positions.size());
+  for (size_t i = 0; i < s.positions.size(); ++i) out[i] = static_cast<float>(s.positions[i]);
+  return out;
+}
+
+// One flag per triangle, 1 = a face a cut created (an empty `interior` gives all 0).
+inline std::vector<uint8_t> interior_flags(const SolidMesh& s) {
+  std::vector<uint8_t> out(s.triangle_count());
+  for (size_t t = 0; t < out.size(); ++t) out[t] = s.is_interior(t) ? 1 : 0;
+  return out;
+}
+
 inline Mesh mesh_from_solid(const SolidMesh& s) {
   Mesh m;
-  m.positions.resize(s.positions.size());
-  for (size_t i = 0; i < s.positions.size(); ++i)
-    m.positions[i] = static_cast<float>(s.positions[i]);
+  m.positions = float_positions(s);
   m.triangles = s.triangles;
   Instance inst;
   inst.triangle_count = static_cast<uint32_t>(s.triangle_count());

@@ -300,6 +300,7 @@ struct Shader {
     const Image& im = *m.texture;
     // Texel centres at (i + 0.5) / size: position in texel units minus 0.5.
     auto split = [](float f, uint32_t size, size_t& i0, size_t& i1, float& frac) {
+      if (!std::isfinite(f)) f = 0;  // finite UVs near FLT_MAX can interpolate to infinity
       const double x = (static_cast<double>(f) - std::floor(static_cast<double>(f))) * size - 0.5;
       const double fl = std::floor(x);
       frac = static_cast<float>(x - fl);

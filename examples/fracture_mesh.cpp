@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
       dec->ms.decode + dec->ms.check_mesh + dec->ms.cutters + dec->ms.fracture + dec->ms.convert,
       dec->ms.fracture);
 
-  if (meshbits::Result<void> w = meshbits::write_fragments_glb(out, dec->fragments); !w)
+  if (meshbits::Result<void> w = meshbits::write_fragments(out, dec->fragments); !w)
     return fail(out, w.error());
   std::printf("wrote %s\n", out.c_str());
   return 0;

@@ -632,7 +632,19 @@ Result<void> MeshFile::check_static() const {
 Result<void> write_fragments(const MeshFile& source, const fs::path& out,
                              const std::vector<FragmentMesh>& fragments,
                              const FragmentWriteOptions& options) {
-  return detail::write_fragments_impl(*source.impl_, out, fragments, options);
+  return detail::write_fragments_impl(source.impl_.get(), out, fragments, options);
+}
+
+Result<void> write_fragments(const fs::path& out, const std::vector<FragmentMesh>& fragments,
+                             const FragmentWriteOptions& options) {
+  return detail::write_fragments_impl(nullptr, out, fragments, options);
+}
+
+Result<void> write_fragments_glb(const fs::path& out, const std::vector<FragmentMesh>& fragments,
+                                 const WriteOptions& options) {
+  FragmentWriteOptions o;
+  o.write = options;
+  return detail::write_fragments_impl(nullptr, out, fragments, o, FileFormat::kGlb);
 }
 
 namespace {

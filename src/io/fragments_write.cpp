@@ -43,8 +43,12 @@ Result<void> check_fragments(const fs::path& out, const std::vector<FragmentMesh
     for (int32_t m : fm.materials)
       if (m != kNoMaterial && m != kInteriorMaterial &&
           (m < 0 || static_cast<size_t>(m) >= source_materials))
-        return invalid(out, at + "material " + std::to_string(m) + " is not one of the source's " +
-                                std::to_string(source_materials));
+        return invalid(out, at + "material " + std::to_string(m) +
+                                (source_materials == 0
+                                     ? std::string(" is not kNoMaterial or kInteriorMaterial (the "
+                                                   "source has no materials)")
+                                     : " is not one of the source's " +
+                                           std::to_string(source_materials)));
     for (float x : fm.positions)
       if (!std::isfinite(x)) return invalid(out, at + "non-finite position");
     for (float x : fm.offset)
@@ -324,6 +328,8 @@ Result<void> write_gltf_fragments(const MeshFileState& s, const fs::path& out, F
   doc["asset"] = {{"version", "2.0"}, {"generator", "meshbits"}};
   doc["scene"] = 0;
   json materials = look.materials;
+  const auto source_count = static_cast<int64_t>(materials.size());
+  constexpr int64_t kLast = std::numeric_limits<int64_t>::max();  // primitive order keys
   int interior = interior_index(look, options.interior_material);
   bool interior_used = false;
   for (const FragmentMesh& fm : fragments)
@@ -397,9 +403,11 @@ Result<void> write_gltf_fragments(const MeshFileState& s, const fs::path& out, F
       std::map<int64_t, std::vector<size_t>> groups;
       for (size_t t = 0; t < fm.triangle_count(); ++t) {
         const int32_t m = material_of(fm, t);
-        const int64_t key = m == kInteriorMaterial ? interior
-                            : m == kNoMaterial     ? std::numeric_limits<int64_t>::max()
-                                                   : m;
+        // A new interior material sorts last, after the default (as documented).
+        const int64_t key = m == kInteriorMaterial
+                                ? (interior < source_count ? interior : kLast)
+                            : m == kNoMaterial ? kLast - 1
+                                               : m;
         groups[key].push_back(t);
       }
       json prims = json::array();
@@ -413,9 +421,10 @@ Result<void> write_gltf_fragments(const MeshFileState& s, const fs::path& out, F
                              {"count", part.size()},
                              {"type", "SCALAR"}});
         json prim = {{"attributes", attributes}, {"indices", accessors.size() - 1}, {"mode", 4}};
-        if (key >= 0 && key < static_cast<int64_t>(materials.size())) {
-          prim["material"] = key;
-          for (int64_t set : needs[static_cast<size_t>(key)]) {
+        const int64_t material = key == kLast ? interior : key;
+        if (material >= 0 && material < static_cast<int64_t>(materials.size())) {
+          prim["material"] = material;
+          for (int64_t set : needs[static_cast<size_t>(material)]) {
             const std::string name = "TEXCOORD_" + std::to_string(set);
             if (prim["attributes"].contains(name)) continue;
             // The material samples a set this fragment does not carry: (0, 0) for every vertex,
@@ -650,10 +659,12 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
 
 Result<void> write_fragments_checked(const MeshFileState& s, const fs::path& out,
                                      const std::vector<FragmentMesh>& fragments,
-                                     const FragmentWriteOptions& options) {
-  auto format = format_from_extension(out);
+                                     const FragmentWriteOptions& options,
+                                     std::optional<FileFormat> forced) {
+  auto format = forced ? Result<FileFormat>(*forced) : format_from_extension(out);
   if (!format) return Error{Status::kInvalidArgument, format.error().message};
-  Result<SourceLook> look = s.gltf ? gltf_look(s) : obj_look(s);
+  // No source (write_fragments() without a MeshFile): no materials, textures or transform.
+  Result<SourceLook> look = s.gltf ? gltf_look(s) : s.obj ? obj_look(s) : SourceLook{};
   if (!look) return look.error();
   if (auto r = check_fragments(out, fragments, look->names.size()); !r) return r;
   if (options.interior_material.empty() ||
@@ -676,13 +687,20 @@ Result<void> write_fragments_checked(const MeshFileState& s, const fs::path& out
   return write_gltf_fragments(s, out, *format, fragments, std::move(*look), options, protect);
 }
 
-Result<void> write_fragments_impl(const MeshFileState& s, const fs::path& out,
+Result<void> write_fragments_impl(const MeshFileState* source, const fs::path& out,
                                   const std::vector<FragmentMesh>& fragments,
-                                  const FragmentWriteOptions& options) {
+                                  const FragmentWriteOptions& options,
+                                  std::optional<FileFormat> format) {
+  MeshFileState none;  // no source: the parent node is named "fragments", no transform
+  if (!source) {
+    none.path = "fragments";
+    none.in_memory = true;
+  }
+  const MeshFileState& s = source ? *source : none;
   // The source's material JSON was accepted by tinygltf but is read here with nlohmann: a value
   // of an unexpected type is a parse error of the source, never an exception out of the library.
   try {
-    return write_fragments_checked(s, out, fragments, options);
+    return write_fragments_checked(s, out, fragments, options, format);
   } catch (const json::exception& e) {
     return Error{Status::kParseError,
                  file_prefix(s.path) + "materials, textures or images: " + e.what()};

@@ -5,8 +5,8 @@
 //   gltf_accessors.cpp  accessor bounds, shared-bytes check, float attribute reads
 //   gltf_scene.cpp      triangles of the primitives and instances of the scene graph
 //   gltf_save.cpp       byte-preserving save: build_gltf() and save_gltf()
-//   gltf_derived.cpp    re-serialised outputs: save_gltf_with_vertex_colors(),
-//   write_fragments_glb()
+//   gltf_derived.cpp    re-serialised output: save_gltf_with_vertex_colors()
+// (fragments: fragments_write.cpp)
 // Only gltf_load.cpp, gltf_accessors.cpp and gltf_scene.cpp include tinygltf.
 #pragma once
 

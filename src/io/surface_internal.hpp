@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -56,9 +57,12 @@ Result<std::vector<ObjMaterial>> obj_material_list(const MeshFileState& s,
 Result<SurfaceAttributes> obj_surface_attributes(const MeshFileState& s);
 Result<std::vector<MaterialInfo>> obj_materials(const MeshFileState& s);  // textures decoded
 
-// write_fragments() (fragments_write.cpp).
-Result<void> write_fragments_impl(const MeshFileState& source, const std::filesystem::path& out,
+// write_fragments() (fragments_write.cpp). `source` nullptr: fragments without a source file
+// (no materials, textures or transform). `format`: the output format, or chosen by the
+// extension of `out` when empty (write_fragments_glb() forces GLB).
+Result<void> write_fragments_impl(const MeshFileState* source, const std::filesystem::path& out,
                                   const std::vector<FragmentMesh>& fragments,
-                                  const FragmentWriteOptions& options);
+                                  const FragmentWriteOptions& options,
+                                  std::optional<FileFormat> format = std::nullopt);
 
 }  // namespace meshbits::detail

@@ -1048,7 +1048,10 @@ TEST(GltfDerived, VertexColorsOnSharedSamplesValidate) {
   for (size_t i = 0; i < outs.size(); ++i) EXPECT_EQ(v[i].errors, 0) << outs[i];
 }
 
-TEST(GltfDerived, FragmentsGlbHasOneNodePerFragmentTwoMaterialsAndValidates) {
+// write_fragments() without a source (and the deprecated write_fragments_glb(), the same writer
+// forced to GLB): a parent node "fragments", one node per fragment, the default and interior
+// materials, the fragments' attributes kept.
+TEST(GltfDerived, SourcelessFragmentsKeepAttributesAndValidate) {
   std::vector<meshbits::FragmentMesh> frags(3);
   frags[0].name = "a";
   frags[0].positions.assign(kCube, kCube + 24);
@@ -1056,35 +1059,65 @@ TEST(GltfDerived, FragmentsGlbHasOneNodePerFragmentTwoMaterialsAndValidates) {
   frags[0].interior.assign(12, 0);
   for (size_t t = 6; t < 12; ++t) frags[0].interior[t] = 1;
   frags[0].offset = {1.5f, 0, -2};
+  meshbits::AttributeChannel uv;
+  uv.name = "TEXCOORD_0";
+  uv.components = 2;
+  for (size_t v = 0; v < 8; ++v) uv.values.insert(uv.values.end(), {0.125f * float(v), 0.5f});
+  frags[0].attributes.push_back(uv);
   frags[1] = frags[0];
   frags[1].name = "b";
   frags[1].interior.assign(12, 0);
   for (float& x : frags[1].positions) x *= 0.1f;
   frags[2].name = "empty";
   TempDir dir;
-  ASSERT_TRUE(meshbits::write_fragments_glb(dir / "f.glb", frags));
+  for (const char* name : {"f.glb", "g.bin"}) {  // write_fragments_glb(): GLB whatever the name
+    const fs::path out = dir / name;
+    ASSERT_TRUE(meshbits::write_fragments_glb(out, frags));
+    const GltfDoc d = read_gltf_doc(out);
+    ASSERT_EQ(d.j["nodes"].size(), 4u);
+    EXPECT_EQ(d.j["nodes"][0]["name"], "fragments");
+    EXPECT_FALSE(d.j["nodes"][0].contains("matrix"));
+    EXPECT_EQ(d.j["nodes"][0]["children"].size(), 3u);
+    ASSERT_EQ(d.j["materials"].size(), 1u);
+    EXPECT_EQ(d.j["materials"][0]["name"], "interior");
+    ASSERT_EQ(d.j["meshes"][0]["primitives"].size(), 2u);
+    EXPECT_FALSE(d.j["meshes"][0]["primitives"][0].contains("material"));  // the default
+    EXPECT_EQ(d.j["meshes"][0]["primitives"][1]["material"], 0);
+    EXPECT_TRUE(d.j["meshes"][0]["primitives"][0]["attributes"].contains("TEXCOORD_0"));
+    EXPECT_EQ(d.j["meshes"][1]["primitives"].size(), 1u);
+  }
   auto m = MeshFile::load(dir / "f.glb");
   ASSERT_TRUE(m) << m.error().message;
   EXPECT_EQ(m->mesh().vertex_count(), 16u);
   EXPECT_EQ(m->mesh().triangle_count(), 24u);
-  ASSERT_EQ(m->mesh().instances.size(), 3u);  // a: surface + interior, b: surface
-  EXPECT_EQ(m->mesh().instances[0].name, "a");
+  ASSERT_EQ(m->mesh().instances.size(), 3u);  // a: default + interior, b: default
   EXPECT_EQ(m->mesh().instances[0].transform[12], 1.5f);
   EXPECT_EQ(m->mesh().instances[0].transform[14], -2.0f);
-  const GltfDoc d = read_gltf_doc(dir / "f.glb");
-  EXPECT_EQ(d.j["nodes"].size(), 3u);
-  EXPECT_EQ(d.j["materials"][1]["name"], "interior");
-  EXPECT_EQ(d.j["meshes"][0]["primitives"].size(), 2u);
-  EXPECT_EQ(d.j["meshes"][1]["primitives"].size(), 1u);
-  EXPECT_EQ(d.j["accessors"][0]["max"], json::array({1.0, 1.0, 1.0}));
-  EXPECT_EQ(d.j["meshes"][1]["primitives"][0]["material"], 0);
+  auto attrs = m->surface_attributes();
+  ASSERT_TRUE(attrs) << attrs.error().message;
+  bool has_uv = false;
+  for (const meshbits::AttributeChannel& c : attrs->channels) has_uv |= c.name == "TEXCOORD_0";
+  EXPECT_TRUE(has_uv);
   if (validator_unavailable().empty()) {
     const Validation v = validate(dir / "f.glb");
     EXPECT_EQ(v.errors, 0);
     EXPECT_EQ(v.codes.count("ACCESSOR_MIN_MISMATCH") + v.codes.count("ACCESSOR_MAX_MISMATCH"), 0u);
   }
+  // OBJ too, through write_fragments() (the extension chooses).
+  ASSERT_TRUE(meshbits::write_fragments(dir / "f.obj", frags));
+  EXPECT_TRUE(fs::exists(dir / "f.mtl"));
+  auto o = MeshFile::load(dir / "f.obj");
+  ASSERT_TRUE(o) << o.error().message;
+  EXPECT_EQ(o->mesh().triangle_count(), 24u);
+  // No source: a source material index is refused, and so is a bad index; nothing is written.
+  frags[0].materials.assign(12, 0);
+  auto bad = meshbits::write_fragments(dir / "m.glb", frags);
+  EXPECT_EQ(bad.status(), Status::kInvalidArgument);
+  EXPECT_NE(bad.error().message.find("no materials"), std::string::npos) << bad.error().message;
+  frags[0].materials.clear();
   frags[0].triangles[0] = 99;
   EXPECT_EQ(meshbits::write_fragments_glb(dir / "bad.glb", frags).status(),
             Status::kInvalidArgument);
   EXPECT_FALSE(fs::exists(dir / "bad.glb"));
+  EXPECT_FALSE(fs::exists(dir / "m.glb"));
 }

@@ -241,18 +241,6 @@ Result<void> write_file_atomically(const std::filesystem::path& path,
                                    std::span<const uint8_t> bytes,
                                    const WriteOptions& options = {});
 
-// Write fragments as one GLB: one node per fragment (named, translated by `offset`), one mesh per
-// fragment with up to two primitives sharing its POSITION accessor: material 0 "surface" for the
-// original surface triangles and material 1 "interior" for cut faces (a primitive with no
-// triangles is omitted; a fragment without triangles gets a node without a mesh). POSITION min/max
-// are exact. The file passes the Khronos glTF-Validator. Atomic like MeshFile::save().
-// kInvalidArgument: sizes that do not match, a vertex index out of range, non-finite positions,
-// more than 2^32 - 1 bytes of data. Cost: O(total size), one buffer the size of the output.
-// Written as write_file_atomically() writes. FragmentMesh: include/meshbits/core/mesh.hpp.
-Result<void> write_fragments_glb(const std::filesystem::path& out,
-                                 const std::vector<FragmentMesh>& fragments,
-                                 const WriteOptions& options = {});
-
 // How write_fragments() writes.
 struct FragmentWriteOptions {
   // The material of the faces a cut created (FragmentMesh::materials == kInteriorMaterial, or
@@ -302,6 +290,24 @@ struct FragmentWriteOptions {
 Result<void> write_fragments(const MeshFile& source, const std::filesystem::path& out,
                              const std::vector<FragmentMesh>& fragments,
                              const FragmentWriteOptions& options = {});
+
+// Write fragments that have no source file (decode_fracture() on arrays in memory, the C API):
+// exactly as write_fragments(source, ...) above with a source that has no materials, textures or
+// transform: the parent node is named "fragments" and has no matrix, surface faces use the
+// default material (glTF: a primitive without material; OBJ: `usemtl default`), cut faces the
+// interior one, and every FragmentMesh::attributes channel is written. FragmentMesh::materials
+// may hold only kNoMaterial and kInteriorMaterial (kInvalidArgument otherwise). Same errors,
+// atomicity and cost as above; nothing is ever read.
+Result<void> write_fragments(const std::filesystem::path& out,
+                             const std::vector<FragmentMesh>& fragments,
+                             const FragmentWriteOptions& options = {});
+
+// Deprecated (meshbits 0.3): write_fragments(out, fragments) above, always as GLB whatever the
+// extension of `out`, with options.write = `options`. Before 0.3 this wrote its own layout
+// (materials "surface" and "interior", no parent node) and dropped FragmentMesh::attributes.
+Result<void> write_fragments_glb(const std::filesystem::path& out,
+                                 const std::vector<FragmentMesh>& fragments,
+                                 const WriteOptions& options = {});
 
 // Unlinks the named temporary files of the writes in progress in this process. Async-signal-safe:
 // for a SIGTERM/SIGINT handler that then ends the process (the meshbits CLI installs one).

@@ -48,7 +48,7 @@ target_include_directories(meshbits_fracture SYSTEM PRIVATE ${_meshbits_glm_inc}
 if(MESHBITS_WITH_CGAL)
   meshbits_add_library(boolean_cgal src/fracture/copyleft/boolean_cgal.cpp)
   target_link_libraries(meshbits_boolean_cgal PUBLIC meshbits_fracture
-                        PRIVATE meshbits_warnings CGAL::CGAL)
+                        PRIVATE meshbits_warnings CGAL::CGAL TBB::tbb)  # TBB: split_self_intersections.hpp
   # GCC 12 reports -Wmaybe-uninitialized false positives inside CGAL/STL templates instantiated in
   # this TU under the sanitizer build; CGAL's headers are not ours to change.
   set(_meshbits_cgal_options -Wno-maybe-uninitialized)

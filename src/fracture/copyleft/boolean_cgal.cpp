@@ -20,6 +20,7 @@
 
 #include "meshbits/fracture/boolean_cgal.hpp"
 #include "raw_corefine.hpp"
+#include "split_self_intersections.hpp"
 
 namespace meshbits {
 namespace {
@@ -288,7 +289,12 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_self_intersections(
       face_of.clear();
       if (!to_surface_mesh(solid, sm)) return invalid("mesh", "has a non-manifold edge", "repair the mesh");
     }
-    PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
+    // The whole mesh (fixed == nullptr): on the threads of the caller's arena; the pairs are
+    // sorted and deduplicated below, so the result does not depend on it.
+    if (fixed == nullptr)
+      cgal_detail::split_self_intersections(sm, found);
+    else
+      PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
     pairs.reserve(found.size());
     for (const auto& [fa, fb] : found) {
       uint32_t a = static_cast<uint32_t>(fa.idx()), b = static_cast<uint32_t>(fb.idx());

@@ -320,6 +320,61 @@ MB_API mb_status mb_decode_fragments(const float* positions, size_t vertex_count
                                      const char* name, const mb_fragment_options* options,
                                      mb_fragments** out_fragments);
 
+/* Material numbers of mb_surface::materials and mb_fragment_materials(). */
+#define MB_NO_MATERIAL (-1)       /* the format's default material */
+#define MB_INTERIOR_MATERIAL (-2) /* a face a cut created (fragments only) */
+
+/* One vertex attribute (C++: AttributeChannel, core/attributes.hpp). Everything is borrowed. */
+typedef struct mb_attribute {
+  const char* name;    /* NUL-terminated glTF semantic: "NORMAL", "TANGENT", "TEXCOORD_0",
+                          "COLOR_0", ...; any other name is carried as plain floats */
+  uint32_t components; /* 1..4 (NORMAL 3, TANGENT 4 with w = handedness, TEXCOORD 2, COLOR 3/4) */
+  const float* values; /* input (mb_surface): one element per triangle CORNER, corner c of
+                          triangle t at values[(3 * t + c) * components]; output
+                          (mb_fragment_attribute()): one element per fragment vertex */
+} mb_attribute;
+
+/* What the input surface carries besides its positions (C++: SurfaceAttributes), for
+ * mb_decode_fragments_with_surface(). Read during the call only. */
+typedef struct mb_surface {
+  const mb_attribute* attributes; /* attribute_count channels (NULL when 0), distinct names */
+  size_t attribute_count;
+  const int32_t* materials; /* one per triangle: your material number (>= 0) or MB_NO_MATERIAL;
+                               NULL: all MB_NO_MATERIAL */
+} mb_surface;
+
+/* mb_decode_fragments() that also carries the surface's attributes and materials into the
+ * fragments (C++: DecodeFractureOptions::attributes; docs/fragments.md): every channel is
+ * interpolated onto each fragment vertex from the input triangle it lies on (vertices split where
+ * the input's corners disagree: UV seams, hard edges), NORMAL and TANGENT renormalised; cut faces
+ * get MB_INTERIOR_MATERIAL, the cutter's smooth NORMAL and interior TEXCOORD_0 in mesh units
+ * (plane: its (u, v); cylinder: (angle x radius, distance along the axis); volume: a box
+ * projection), COLOR_n white. A surface without NORMAL or TEXCOORD_0 still gets both. Read them
+ * with mb_fragment_attribute_count(), mb_fragment_attribute() and mb_fragment_materials().
+ * surface NULL: exactly mb_decode_fragments(). Errors: mb_decode_fragments()'s, and
+ * MB_STATUS_INVALID_ARGUMENT for a channel with a NULL name or values, components outside 1..4,
+ * a repeated name, a material below -1. Cost: mb_decode_fragments()'s plus 0.05-0.25x of it. */
+MB_API mb_status mb_decode_fragments_with_surface(const float* positions, size_t vertex_count,
+                                                  const uint32_t* triangles, size_t triangle_count,
+                                                  const char* name,
+                                                  const mb_fragment_options* options,
+                                                  const mb_surface* surface,
+                                                  mb_fragments** out_fragments);
+
+/* Number of attribute channels of fragment `index` (0 when decoded without a surface, for NULL or
+ * an index out of range). O(1). */
+MB_API size_t mb_fragment_attribute_count(const mb_fragments* fragments, size_t index);
+
+/* Fills *out with channel `channel` of fragment `index` (values: vertex_count * components
+ * floats, borrowed). Errors: MB_STATUS_INVALID_ARGUMENT (NULL, an index out of range). O(1). */
+MB_API mb_status mb_fragment_attribute(const mb_fragments* fragments, size_t index, size_t channel,
+                                       mb_attribute* out);
+
+/* The material of each triangle of fragment `index` (triangle_count entries, borrowed): the
+ * input's material number, MB_NO_MATERIAL or MB_INTERIOR_MATERIAL. NULL when decoded without a
+ * surface (use mb_fragment::interior), for NULL or an index out of range. O(1). */
+MB_API const int32_t* mb_fragment_materials(const mb_fragments* fragments, size_t index);
+
 /* Frees the handle and everything it handed out. NULL: nothing. */
 MB_API void mb_fragments_free(mb_fragments* fragments);
 

@@ -11,10 +11,49 @@
 #include "capi_internal.hpp"
 #include "meshbits/fracture/encode_fracture.hpp"
 #include "meshbits/fracture/fracture_recipe.hpp"
+#include "meshbits/fracture/fragment_attributes.hpp"
 #include "meshbits/meshbits.h"
 
 using namespace meshbits;
 using namespace meshbits::capi;
+
+namespace meshbits::capi {
+
+mb_status surface_attributes(const char* function, const mb_surface* surface,
+                             size_t triangle_count, SurfaceAttributes& out) {
+  if (surface->attribute_count > 0 && !surface->attributes)
+    return invalid(function, "surface->attributes is NULL");
+  if (triangle_count > SIZE_MAX / (12 * sizeof(float)))
+    return invalid(function, "triangle_count is too large");
+  out.channels.resize(surface->attribute_count);
+  for (size_t i = 0; i < surface->attribute_count; ++i) {
+    const mb_attribute& a = surface->attributes[i];
+    const std::string at = "surface->attributes[" + std::to_string(i) + "]";
+    if (!a.name) return invalid(function, at + ".name is NULL");
+    if (a.components < 1 || a.components > 4)
+      return invalid(function, std::string(at).append(" ('").append(a.name).append("') has ")
+                                   .append(std::to_string(a.components))
+                                   .append(" components (1 to 4)"));
+    if (!a.values && triangle_count > 0) return invalid(function, at + ".values is NULL");
+    AttributeChannel& c = out.channels[i];
+    c.name = a.name;
+    c.components = a.components;
+    if (triangle_count > 0) c.values.assign(a.values, a.values + 3 * triangle_count * a.components);
+  }
+  if (surface->materials) {
+    out.materials.assign(surface->materials, surface->materials + triangle_count);
+    for (size_t t = 0; t < triangle_count; ++t)
+      if (out.materials[t] < MB_NO_MATERIAL)
+        return invalid(function, "surface->materials[" + std::to_string(t) + "] is " +
+                                     std::to_string(out.materials[t]) +
+                                     " (a material number >= 0, or MB_NO_MATERIAL)");
+  }
+  if (Result<void> ok = validate_surface_attributes(out, triangle_count); !ok)
+    return invalid(function, ok.error().message);
+  return MB_STATUS_OK;
+}
+
+}  // namespace meshbits::capi
 
 extern "C" {
 
@@ -87,6 +126,33 @@ mb_status mb_fragments_get(const mb_fragments* fragments, size_t index, mb_fragm
   for (size_t a = 0; a < 3; ++a) out->offset[a] = f.offset[a];
   out->volume = index < fragments->volumes.size() ? fragments->volumes[index] : 0.0;
   return MB_STATUS_OK;
+}
+
+size_t mb_fragment_attribute_count(const mb_fragments* fragments, size_t index) {
+  if (!fragments || index >= fragments->fragments.size()) return 0;
+  return fragments->fragments[index].attributes.size();
+}
+
+mb_status mb_fragment_attribute(const mb_fragments* fragments, size_t index, size_t channel,
+                                mb_attribute* out) {
+  if (!fragments) return invalid("mb_fragment_attribute", "fragments is NULL");
+  if (!out) return invalid("mb_fragment_attribute", "out is NULL");
+  if (index >= fragments->fragments.size())
+    return invalid("mb_fragment_attribute", "fragment index out of range");
+  const FragmentMesh& f = fragments->fragments[index];
+  if (channel >= f.attributes.size())
+    return invalid("mb_fragment_attribute", "channel index out of range");
+  const AttributeChannel& c = f.attributes[channel];
+  out->name = c.name.c_str();
+  out->components = c.components;
+  out->values = c.values.data();
+  return MB_STATUS_OK;
+}
+
+const int32_t* mb_fragment_materials(const mb_fragments* fragments, size_t index) {
+  if (!fragments || index >= fragments->fragments.size()) return nullptr;
+  const FragmentMesh& f = fragments->fragments[index];
+  return f.materials.empty() ? nullptr : f.materials.data();
 }
 
 }  // extern "C"

@@ -21,19 +21,27 @@ extern "C" {
 
 int mb_fragments_supported(void) { return 1; }
 
-mb_status mb_decode_fragments(const float* positions, size_t vertex_count,
-                              const uint32_t* triangles, size_t triangle_count, const char* name,
-                              const mb_fragment_options* options, mb_fragments** out_fragments) {
-  return guarded("mb_decode_fragments", [&]() -> mb_status {
-    if (mb_status s = check_positions("mb_decode_fragments", positions, vertex_count)) return s;
-    if (mb_status s = check_triangles("mb_decode_fragments", triangles, triangle_count)) return s;
-    if (!out_fragments) return invalid("mb_decode_fragments", "out_fragments is NULL");
+mb_status mb_decode_fragments_with_surface(const float* positions, size_t vertex_count,
+                                           const uint32_t* triangles, size_t triangle_count,
+                                           const char* name, const mb_fragment_options* options,
+                                           const mb_surface* surface,
+                                           mb_fragments** out_fragments) {
+  const char* fn = surface ? "mb_decode_fragments_with_surface" : "mb_decode_fragments";
+  return guarded(fn, [&]() -> mb_status {
+    if (mb_status s = check_positions(fn, positions, vertex_count)) return s;
+    if (mb_status s = check_triangles(fn, triangles, triangle_count)) return s;
+    if (!out_fragments) return invalid(fn, "out_fragments is NULL");
+    SurfaceAttributes attributes;
+    if (surface) {
+      if (mb_status s = surface_attributes(fn, surface, triangle_count, attributes)) return s;
+    }
     DecodeFractureOptions o;
     o.name = name ? name : "";
     if (options) {
       o.explode = options->explode;  // decode_fracture() checks its range
       o.fracture.threads = options->threads;
     }
+    if (surface) o.attributes = &attributes;
     Result<DecodedFracture> r =
         decode_fracture(position_span(positions, vertex_count), {triangles, triangle_count * 3},
                         cgal_boolean_engine(), o);
@@ -45,6 +53,13 @@ mb_status mb_decode_fragments(const float* positions, size_t vertex_count,
     *out_fragments = out.release();
     return MB_STATUS_OK;
   });
+}
+
+mb_status mb_decode_fragments(const float* positions, size_t vertex_count,
+                              const uint32_t* triangles, size_t triangle_count, const char* name,
+                              const mb_fragment_options* options, mb_fragments** out_fragments) {
+  return mb_decode_fragments_with_surface(positions, vertex_count, triangles, triangle_count, name,
+                                          options, nullptr, out_fragments);
 }
 
 }  // extern "C"

@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "meshbits/core/attributes.hpp"
 #include "meshbits/core/inspect.hpp"
 #include "meshbits/core/mesh.hpp"
 #include "meshbits/core/status.hpp"
@@ -87,6 +88,11 @@ inline std::span<const float> position_span(const float* positions, size_t verte
 }
 // Same for a triangle array (non-NULL, 3 * triangle_count indices addressable).
 mb_status check_triangles(const char* function, const uint32_t* triangles, size_t triangle_count);
+
+// Copies and checks an mb_surface for a mesh of `triangle_count` triangles (names and values
+// non-NULL, components 1..4, materials >= -1, then validate_surface_attributes()).
+mb_status surface_attributes(const char* function, const mb_surface* surface,
+                             size_t triangle_count, SurfaceAttributes& out);
 
 // NULL -> empty (the default rule of find_record()).
 inline std::string_view name_arg(const char* name) {

@@ -200,6 +200,15 @@ static void test_null_arguments_and_bad_sizes_are_invalid(void) {
   CHECK_STATUS(mb_decode_fragments(m.positions, m.vertex_count, m.triangles, m.triangle_count, NULL,
                                    NULL, NULL),
                MB_STATUS_INVALID_ARGUMENT);
+  {
+    mb_surface broken; /* one channel, no array: refused in both builds */
+    memset(&broken, 0, sizeof broken);
+    broken.attribute_count = 1;
+    CHECK_STATUS(mb_decode_fragments_with_surface(m.positions, m.vertex_count, m.triangles,
+                                                  m.triangle_count, NULL, NULL, &broken, &f),
+                 MB_STATUS_INVALID_ARGUMENT);
+    ERROR_MENTIONS("surface->attributes is NULL");
+  }
   CHECK(f == NULL);
   CHECK(mb_fragments_count(NULL) == 0);
   CHECK(mb_fragments_input_volume(NULL) == 0.0);
@@ -766,6 +775,110 @@ static double volume_of(const float* p, const uint32_t* t, size_t triangles) {
   return v;
 }
 
+/* mb_decode_fragments_with_surface(): a TEXCOORD_0 that is (x, y) of each corner (linear, so a
+ * surface vertex's interpolated value is its own (x, y)) and material 7 on every input triangle.
+ * Every fragment carries TEXCOORD_0 and NORMAL; surface faces keep material 7 and their UVs, cut
+ * faces are MB_INTERIOR_MATERIAL; NORMAL is unit length. Bad surfaces are refused. */
+static void test_fragments_carry_the_surface(const fx_mesh* m) {
+  const size_t corners = 3 * m->triangle_count;
+  float* uv = (float*)malloc(2 * corners * sizeof(float));
+  int32_t* materials = (int32_t*)malloc(m->triangle_count * sizeof(int32_t));
+  mb_attribute channel;
+  mb_surface surface;
+  mb_fragments* f = NULL;
+  size_t i, j, k, surface_vertices = 0, interior_faces = 0;
+  REQUIRE(uv != NULL && materials != NULL);
+  for (i = 0; i < corners; ++i) {
+    const float* p = &m->positions[3 * m->triangles[i]];
+    uv[2 * i] = p[0];
+    uv[2 * i + 1] = p[1];
+  }
+  for (i = 0; i < m->triangle_count; ++i) materials[i] = 7;
+  channel.name = "TEXCOORD_0";
+  channel.components = 2;
+  channel.values = uv;
+  surface.attributes = &channel;
+  surface.attribute_count = 1;
+  surface.materials = materials;
+  CHECK_STATUS(mb_decode_fragments_with_surface(m->positions, m->vertex_count, m->triangles,
+                                                m->triangle_count, NULL, NULL, &surface, &f),
+               MB_STATUS_OK);
+  REQUIRE(f != NULL);
+  CHECK(mb_fragments_count(f) == 4);
+  for (i = 0; i < mb_fragments_count(f); ++i) {
+    mb_fragment frag;
+    mb_attribute tex, normal;
+    const int32_t* mat = mb_fragment_materials(f, i);
+    int have_tex = 0, have_normal = 0;
+    memset(&tex, 0, sizeof tex);
+    memset(&normal, 0, sizeof normal);
+    CHECK_STATUS(mb_fragments_get(f, i, &frag), MB_STATUS_OK);
+    REQUIRE(mat != NULL);
+    for (k = 0; k < mb_fragment_attribute_count(f, i); ++k) {
+      mb_attribute a;
+      CHECK_STATUS(mb_fragment_attribute(f, i, k, &a), MB_STATUS_OK);
+      if (strcmp(a.name, "TEXCOORD_0") == 0) tex = a, have_tex = 1;
+      if (strcmp(a.name, "NORMAL") == 0) normal = a, have_normal = 1;
+    }
+    REQUIRE(have_tex && have_normal);
+    CHECK(tex.components == 2 && normal.components == 3);
+    for (j = 0; j < frag.triangle_count; ++j) {
+      CHECK(mat[j] == 7 || mat[j] == MB_INTERIOR_MATERIAL);
+      CHECK((mat[j] == MB_INTERIOR_MATERIAL) == (frag.interior[j] == 1));
+      if (mat[j] == MB_INTERIOR_MATERIAL) {
+        ++interior_faces;
+        continue;
+      }
+      for (k = 0; k < 3; ++k) {
+        const uint32_t v = frag.triangles[3 * j + k];
+        const float* n = &normal.values[3 * v];
+        CHECK(fabs((double)tex.values[2 * v] - frag.positions[3 * v]) <= 1e-6);
+        CHECK(fabs((double)tex.values[2 * v + 1] - frag.positions[3 * v + 1]) <= 1e-6);
+        CHECK(fabs(sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]) - 1) <=
+              1e-5);
+        ++surface_vertices;
+      }
+    }
+  }
+  CHECK(surface_vertices > 0 && interior_faces > 0);
+  CHECK(mb_fragment_attribute_count(f, 4) == 0);
+  CHECK(mb_fragment_materials(f, 4) == NULL);
+  CHECK_STATUS(mb_fragment_attribute(f, 0, 99, &channel), MB_STATUS_INVALID_ARGUMENT);
+  CHECK_STATUS(mb_fragment_attribute(NULL, 0, 0, &channel), MB_STATUS_INVALID_ARGUMENT);
+  mb_fragments_free(f);
+  f = NULL;
+
+  /* Without a surface: no attributes, no materials. */
+  CHECK_STATUS(mb_decode_fragments(m->positions, m->vertex_count, m->triangles, m->triangle_count,
+                                   NULL, NULL, &f),
+               MB_STATUS_OK);
+  CHECK(mb_fragment_attribute_count(f, 0) == 0 && mb_fragment_materials(f, 0) == NULL);
+  mb_fragments_free(f);
+  f = NULL;
+
+  /* Refused: 5 components, a NULL name, a material below -1. */
+  channel.name = "TEXCOORD_0";
+  channel.values = uv;
+  channel.components = 5;
+  CHECK_STATUS(mb_decode_fragments_with_surface(m->positions, m->vertex_count, m->triangles,
+                                                m->triangle_count, NULL, NULL, &surface, &f),
+               MB_STATUS_INVALID_ARGUMENT);
+  ERROR_MENTIONS("components");
+  channel.components = 2;
+  channel.name = NULL;
+  CHECK_STATUS(mb_decode_fragments_with_surface(m->positions, m->vertex_count, m->triangles,
+                                                m->triangle_count, NULL, NULL, &surface, &f),
+               MB_STATUS_INVALID_ARGUMENT);
+  channel.name = "TEXCOORD_0";
+  materials[3] = -2;
+  CHECK_STATUS(mb_decode_fragments_with_surface(m->positions, m->vertex_count, m->triangles,
+                                                m->triangle_count, NULL, NULL, &surface, &f),
+               MB_STATUS_INVALID_ARGUMENT);
+  CHECK(f == NULL);
+  free(materials);
+  free(uv);
+}
+
 static void test_cutters_match_cpp_and_are_closed(void) {
   fx_mesh m = load("cube.obj");
   mb_cutters* c = NULL;
@@ -839,6 +952,13 @@ static void test_cutters_match_cpp_and_are_closed(void) {
                    MB_STATUS_UNSUPPORTED);
       ERROR_MENTIONS("without the CGAL");
       CHECK(f == NULL);
+      {
+        mb_surface empty;
+        memset(&empty, 0, sizeof empty);
+        CHECK_STATUS(mb_decode_fragments_with_surface(m.positions, m.vertex_count, m.triangles,
+                                                      m.triangle_count, NULL, NULL, &empty, &f),
+                     MB_STATUS_UNSUPPORTED);
+      }
     } else {
       double sum = 0;
       int interior = 0;
@@ -890,6 +1010,8 @@ static void test_cutters_match_cpp_and_are_closed(void) {
       mb_fragments_free(serial);
       mb_fragments_free(f);
       f = NULL;
+
+      test_fragments_carry_the_surface(&m);
 
       o.explode = NAN;
       CHECK_STATUS(mb_decode_fragments(m.positions, m.vertex_count, m.triangles, m.triangle_count,

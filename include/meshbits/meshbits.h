@@ -375,6 +375,36 @@ MB_API mb_status mb_fragment_attribute(const mb_fragments* fragments, size_t ind
  * surface (use mb_fragment::interior), for NULL or an index out of range. O(1). */
 MB_API const int32_t* mb_fragment_materials(const mb_fragments* fragments, size_t index);
 
+/* One fragment your own boolean library cut (from the solids of mb_decode_cutters()), for
+ * mb_transfer_fragment_attributes(). Read during the call only. */
+typedef struct mb_fragment_input {
+  const float* positions; /* x,y,z per vertex, in the mesh's coordinates (no explode offset) */
+  size_t vertex_count;
+  const uint32_t* triangles; /* 3 vertex numbers per triangle */
+  size_t triangle_count;
+  const uint8_t* interior; /* one per triangle: 1 = a face a cutter made, 0 = the mesh's surface */
+} mb_fragment_input;
+
+/* The attributes and materials of fragments cut by YOUR booleans (C++:
+ * FragmentAttributeTransfer, fracture/fragment_attributes.hpp): the same transfer as
+ * mb_decode_fragments_with_surface(), applied to `fragment_count` fragments of the mesh cut by
+ * the cutters of its fracture record `name` (mb_decode_cutters() of the same arrays and name:
+ * their frames give the interior UVs and normals). No boolean runs, so this works in every build
+ * (also without CGAL, and in the WebAssembly module). On success *out_fragments is a new handle:
+ * fragment i is fragments[i] with its vertices split where the corners' attributes differ (read
+ * positions and triangles from the handle, not from your arrays; triangles keep their order),
+ * named "fragment_000", ..., offset 0, volume signed (from the mesh's box centre, like
+ * mb_fragments_input_volume(), which is the input's). Errors: MB_STATUS_INVALID_ARGUMENT (NULL,
+ * a bad surface as in mb_decode_fragments_with_surface(), a fragment's index out of range or NULL
+ * array); mb_decode_cutters()'s (no payload, no fracture record). Cost: O(n log n) for the mesh
+ * and cutters, then O(t log t) per fragment of t triangles. */
+MB_API mb_status mb_transfer_fragment_attributes(const float* positions, size_t vertex_count,
+                                                 const uint32_t* triangles, size_t triangle_count,
+                                                 const char* name, const mb_surface* surface,
+                                                 const mb_fragment_input* fragments,
+                                                 size_t fragment_count,
+                                                 mb_fragments** out_fragments);
+
 /* Frees the handle and everything it handed out. NULL: nothing. */
 MB_API void mb_fragments_free(mb_fragments* fragments);
 

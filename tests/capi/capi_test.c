@@ -845,6 +845,63 @@ static void test_fragments_carry_the_surface(const fx_mesh* m) {
   CHECK(mb_fragment_materials(f, 4) == NULL);
   CHECK_STATUS(mb_fragment_attribute(f, 0, 99, &channel), MB_STATUS_INVALID_ARGUMENT);
   CHECK_STATUS(mb_fragment_attribute(NULL, 0, 0, &channel), MB_STATUS_INVALID_ARGUMENT);
+  /* The same fragments cut without a surface, then given to mb_transfer_fragment_attributes()
+   * (the path of a host with its own booleans): the same bytes as decoding with the surface. */
+  {
+    mb_fragments* plain = NULL;
+    mb_fragments* moved = NULL;
+    mb_fragment_input inputs[8];
+    size_t n;
+    CHECK_STATUS(mb_decode_fragments(m->positions, m->vertex_count, m->triangles,
+                                     m->triangle_count, NULL, NULL, &plain),
+                 MB_STATUS_OK);
+    n = mb_fragments_count(plain);
+    REQUIRE(n == 4);
+    for (i = 0; i < n; ++i) {
+      mb_fragment g;
+      CHECK_STATUS(mb_fragments_get(plain, i, &g), MB_STATUS_OK);
+      inputs[i].positions = g.positions;
+      inputs[i].vertex_count = g.vertex_count;
+      inputs[i].triangles = g.triangles;
+      inputs[i].triangle_count = g.triangle_count;
+      inputs[i].interior = g.interior;
+    }
+    CHECK_STATUS(mb_transfer_fragment_attributes(m->positions, m->vertex_count, m->triangles,
+                                                 m->triangle_count, NULL, &surface, inputs, n,
+                                                 &moved),
+                 MB_STATUS_OK);
+    REQUIRE(moved != NULL && mb_fragments_count(moved) == n);
+    for (i = 0; i < n; ++i) {
+      mb_fragment a, b;
+      (void)mb_fragments_get(f, i, &a);
+      (void)mb_fragments_get(moved, i, &b);
+      CHECK(strcmp(a.name, b.name) == 0);
+      CHECK(a.vertex_count == b.vertex_count && a.triangle_count == b.triangle_count);
+      if (a.vertex_count != b.vertex_count || a.triangle_count != b.triangle_count) continue;
+      CHECK(same_floats(a.positions, b.positions, 3 * a.vertex_count));
+      CHECK(memcmp(a.triangles, b.triangles, 3 * a.triangle_count * sizeof(uint32_t)) == 0);
+      CHECK(memcmp(mb_fragment_materials(f, i), mb_fragment_materials(moved, i),
+                   a.triangle_count * sizeof(int32_t)) == 0);
+      CHECK(fabs(a.volume - b.volume) <= 1e-12 * fabs(a.volume));
+      CHECK(mb_fragment_attribute_count(f, i) == mb_fragment_attribute_count(moved, i));
+      for (k = 0; k < mb_fragment_attribute_count(f, i); ++k) {
+        mb_attribute x, y;
+        (void)mb_fragment_attribute(f, i, k, &x);
+        (void)mb_fragment_attribute(moved, i, k, &y);
+        CHECK(strcmp(x.name, y.name) == 0 && x.components == y.components);
+        CHECK(same_floats(x.values, y.values, x.components * a.vertex_count));
+      }
+    }
+    CHECK(fabs(mb_fragments_input_volume(moved) - mb_fragments_input_volume(f)) <= 1e-9 * 8);
+    inputs[1].interior = NULL;
+    CHECK_STATUS(mb_transfer_fragment_attributes(m->positions, m->vertex_count, m->triangles,
+                                                 m->triangle_count, NULL, &surface, inputs, n,
+                                                 &moved),
+                 MB_STATUS_INVALID_ARGUMENT);
+    ERROR_MENTIONS("fragments[1].interior is NULL");
+    mb_fragments_free(moved);
+    mb_fragments_free(plain);
+  }
   mb_fragments_free(f);
   f = NULL;
 
@@ -946,6 +1003,61 @@ static void test_cutters_match_cpp_and_are_closed(void) {
     mb_fragments* f = NULL;
     mb_fragment frag;
     mb_fragment_options o;
+    { /* Every build: the attribute transfer needs no boolean. The uncut cube as one fragment. */
+      const size_t corners = 3 * m.triangle_count;
+      float* uv = (float*)malloc(2 * corners * sizeof(float));
+      uint8_t* none = (uint8_t*)calloc(m.triangle_count, 1);
+      mb_attribute channel;
+      mb_surface surface;
+      mb_fragment_input whole;
+      mb_fragments* t = NULL;
+      REQUIRE(uv != NULL && none != NULL);
+      for (i = 0; i < corners; ++i) {
+        uv[2 * i] = m.positions[3 * m.triangles[i]];
+        uv[2 * i + 1] = m.positions[3 * m.triangles[i] + 1];
+      }
+      channel.name = "TEXCOORD_0";
+      channel.components = 2;
+      channel.values = uv;
+      surface.attributes = &channel;
+      surface.attribute_count = 1;
+      surface.materials = NULL;
+      whole.positions = m.positions;
+      whole.vertex_count = m.vertex_count;
+      whole.triangles = m.triangles;
+      whole.triangle_count = m.triangle_count;
+      whole.interior = none;
+      CHECK_STATUS(mb_transfer_fragment_attributes(m.positions, m.vertex_count, m.triangles,
+                                                   m.triangle_count, NULL, &surface, &whole, 1,
+                                                   &t),
+                   MB_STATUS_OK);
+      REQUIRE(t != NULL);
+      CHECK(mb_fragments_count(t) == 1);
+      {
+        mb_fragment g;
+        mb_attribute a;
+        const int32_t* mat = mb_fragment_materials(t, 0);
+        CHECK_STATUS(mb_fragments_get(t, 0, &g), MB_STATUS_OK);
+        CHECK_STATUS(mb_fragment_attribute(t, 0, 0, &a), MB_STATUS_OK);
+        CHECK(strcmp(a.name, "TEXCOORD_0") == 0 && a.components == 2);
+        CHECK(g.triangle_count == m.triangle_count && mat != NULL);
+        for (j = 0; j < g.vertex_count; ++j) {
+          CHECK(a.values[2 * j] == g.positions[3 * j]);
+          CHECK(a.values[2 * j + 1] == g.positions[3 * j + 1]);
+        }
+        for (j = 0; j < g.triangle_count; ++j) CHECK(mat[j] == MB_NO_MATERIAL);
+        CHECK(fabs(g.volume - mb_fragments_input_volume(t)) <= 1e-12);
+      }
+      mb_fragments_free(t);
+      t = NULL;
+      CHECK_STATUS(mb_transfer_fragment_attributes(m.positions, m.vertex_count, m.triangles,
+                                                   m.triangle_count, "note", &surface, &whole, 1,
+                                                   &t),
+                   MB_STATUS_NOT_FOUND);
+      CHECK(t == NULL);
+      free(none);
+      free(uv);
+    }
     if (!MB_TEST_EXPECT_FRAGMENTS) {
       CHECK_STATUS(mb_decode_fragments(m.positions, m.vertex_count, m.triangles, m.triangle_count,
                                        NULL, NULL, &f),

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <vector>
 
 namespace meshbits {
 
@@ -70,11 +71,114 @@ P3 seed_shift(uint32_t seed) {
           static_cast<float>(hash3(0, 0, 1, seed) >> 8) * k};
 }
 
+// glm::perlin(vec3)'s hash and gradient arithmetic, looked up: permute() of the integers in
+// [-kPermuteRange, kPermuteRange) and the normalised gradient of the hash values in the same
+// range, each computed once with GLM's own expressions (componentwise float operations, so the
+// scalar lookup has the same bits as GLM's vec4 arithmetic). Any other argument (none occurs:
+// the lattice values are mod289() results and their sums) falls back to GLM's expressions.
+constexpr int kPermuteRange = 1024;
+struct PerlinTables {
+  std::vector<float> permute;    // permute(i - kPermuteRange)
+  std::vector<glm::vec3> grads;  // gradient(i - kPermuteRange)
+
+  static float permute_formula(float x) { return glm::detail::permute(x); }
+  // Lines "gx0 = ixy0 * T(1.0 / 7.0)" .. "g000 *= norm0.x" of glm::perlin(vec3), for one lane.
+  static glm::vec3 gradient_formula(float h) {
+    using T = float;
+    const glm::vec4 ixy0(h);
+    glm::vec4 gx0 = ixy0 * T(1.0 / 7.0);
+    glm::vec4 gy0 = glm::fract(glm::floor(gx0) * T(1.0 / 7.0)) - T(0.5);
+    gx0 = glm::fract(gx0);
+    const glm::vec4 gz0 = glm::vec4(0.5) - glm::abs(gx0) - glm::abs(gy0);
+    const glm::vec4 sz0 = glm::step(gz0, glm::vec4(0.0));
+    gx0 -= sz0 * (glm::step(T(0), gx0) - T(0.5));
+    gy0 -= sz0 * (glm::step(T(0), gy0) - T(0.5));
+    glm::vec3 g(gx0.x, gy0.x, gz0.x);
+    const glm::vec4 norm = glm::detail::taylorInvSqrt(glm::vec4(glm::dot(g, g)));
+    g *= norm.x;
+    return g;
+  }
+  PerlinTables() {
+    permute.resize(2 * kPermuteRange);
+    grads.resize(2 * kPermuteRange);
+    for (int i = 0; i < 2 * kPermuteRange; ++i) {
+      permute[static_cast<size_t>(i)] = permute_formula(static_cast<float>(i - kPermuteRange));
+      grads[static_cast<size_t>(i)] = gradient_formula(static_cast<float>(i - kPermuteRange));
+    }
+  }
+  // The table index of an integer-valued x in range, else -1.
+  static int index(float x) {
+    if (!(x >= -kPermuteRange && x < kPermuteRange)) return -1;
+    const int i = static_cast<int>(x);
+    return static_cast<float>(i) == x ? i + kPermuteRange : -1;
+  }
+  float perm(float x) const {
+    const int i = index(x);
+    return i >= 0 ? permute[static_cast<size_t>(i)] : permute_formula(x);
+  }
+  glm::vec3 grad(float h) const {
+    const int i = index(h);
+    return i >= 0 ? grads[static_cast<size_t>(i)] : gradient_formula(h);
+  }
+};
+
+const PerlinTables& perlin_tables() {
+  static const PerlinTables tables;  // thread-safe initialisation
+  return tables;
+}
+
+}  // namespace
+
+// glm::perlin(glm::vec3(x, y, z)) with the same bits (noise_internal.hpp): GLM's function with
+// the lattice hashing and gradients looked up (PerlinTables), ~3x faster.
+float perlin3(float x, float y, float z) {
+  using T = float;
+  const PerlinTables& t = perlin_tables();
+  const glm::vec3 Position(x, y, z);
+  glm::vec3 Pi0 = glm::floor(Position);
+  glm::vec3 Pi1 = Pi0 + T(1);
+  Pi0 = glm::detail::mod289(Pi0);
+  Pi1 = glm::detail::mod289(Pi1);
+  const glm::vec3 Pf0 = glm::fract(Position);
+  const glm::vec3 Pf1 = Pf0 - T(1);
+  // ixy = permute(permute(ix) + iy) with ix = (x0, x1, x0, x1), iy = (y0, y0, y1, y1).
+  const float px0 = t.perm(Pi0.x), px1 = t.perm(Pi1.x);
+  const float h00 = t.perm(px0 + Pi0.y), h10 = t.perm(px1 + Pi0.y), h01 = t.perm(px0 + Pi1.y),
+              h11 = t.perm(px1 + Pi1.y);
+  // ixy0 = permute(ixy + iz0), ixy1 = permute(ixy + iz1), then their gradients.
+  const glm::vec3 g000 = t.grad(t.perm(h00 + Pi0.z)), g100 = t.grad(t.perm(h10 + Pi0.z)),
+                  g010 = t.grad(t.perm(h01 + Pi0.z)), g110 = t.grad(t.perm(h11 + Pi0.z));
+  const glm::vec3 g001 = t.grad(t.perm(h00 + Pi1.z)), g101 = t.grad(t.perm(h10 + Pi1.z)),
+                  g011 = t.grad(t.perm(h01 + Pi1.z)), g111 = t.grad(t.perm(h11 + Pi1.z));
+
+  const T n000 = glm::dot(g000, Pf0);
+  const T n100 = glm::dot(g100, glm::vec3(Pf1.x, Pf0.y, Pf0.z));
+  const T n010 = glm::dot(g010, glm::vec3(Pf0.x, Pf1.y, Pf0.z));
+  const T n110 = glm::dot(g110, glm::vec3(Pf1.x, Pf1.y, Pf0.z));
+  const T n001 = glm::dot(g001, glm::vec3(Pf0.x, Pf0.y, Pf1.z));
+  const T n101 = glm::dot(g101, glm::vec3(Pf1.x, Pf0.y, Pf1.z));
+  const T n011 = glm::dot(g011, glm::vec3(Pf0.x, Pf1.y, Pf1.z));
+  const T n111 = glm::dot(g111, Pf1);
+
+  const glm::vec3 fade_xyz = glm::detail::fade(Pf0);
+  const glm::vec4 n_z = glm::mix(glm::vec4(n000, n100, n010, n110),
+                                 glm::vec4(n001, n101, n011, n111), fade_xyz.z);
+  const glm::vec2 n_yz = glm::mix(glm::vec2(n_z.x, n_z.y), glm::vec2(n_z.z, n_z.w), fade_xyz.y);
+  const T n_xyz = glm::mix(n_yz.x, n_yz.y, fade_xyz.x);
+  return T(2.2) * n_xyz;
+}
+
+namespace {
+
 float gradient(bool simplex, P3 p, uint32_t seed, bool is3d) {
-  const P3 s = seed_shift(seed);
+  // The shift of the last seed this thread used (a graph's sources are evaluated over and over).
+  thread_local uint32_t last_seed = 0;
+  thread_local P3 last_shift = seed_shift(0);
+  if (seed != last_seed) last_shift = seed_shift(seed), last_seed = seed;
+  const P3 s = last_shift;
   if (is3d) {
     const glm::vec3 q(p.x + s.x, p.y + s.y, p.z + s.z);
-    return simplex ? glm::simplex(q) : glm::perlin(q);
+    return simplex ? glm::simplex(q) : perlin3(q.x, q.y, q.z);
   }
   const glm::vec2 q(p.x + s.x, p.y + s.y);
   return simplex ? glm::simplex(q) : glm::perlin(q);

@@ -7,7 +7,10 @@
 #include <random>
 #include <vector>
 
+#include <glm/gtc/noise.hpp>
+
 #include "meshbits/fracture/noise.hpp"
+#include "../../src/fracture/noise_internal.hpp"  // perlin3(), the fast path
 
 namespace meshbits {
 namespace {
@@ -54,6 +57,34 @@ TEST(Noise, Eval_SameGraphSameSeed_BitIdenticalValues) {
       ASSERT_EQ(std::bit_cast<uint32_t>(eval_noise(a, p[0], p[1])), std::bit_cast<uint32_t>(eval_noise(b, p[0], p[1])));
     }
   }
+}
+
+// perlin3() replaces glm::perlin(vec3) in the perlin source: a recipe's cutters (and so every
+// fragment) must keep their bits. Every value equal, bit for bit, on the domains the sources see
+// (|x| <= 1e6 plus the seed shift), at lattice points, near them and at multiples of 289.
+TEST(Noise, Perlin3_EqualsGlmPerlinBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> small(-3, 3), wide(-400, 700), huge(-1.0e6f, 1.0e6f + 289);
+  size_t checked = 0, different = 0;
+  auto check = [&](float x, float y, float z) {
+    const float want = glm::perlin(glm::vec3(x, y, z)), got = perlin3(x, y, z);
+    ++checked;
+    if (std::bit_cast<uint32_t>(want) != std::bit_cast<uint32_t>(got)) ++different;
+  };
+  for (int i = 0; i < 200000; ++i) {
+    check(small(rng), small(rng), small(rng));
+    check(wide(rng), wide(rng), wide(rng));
+    check(huge(rng), huge(rng), huge(rng));
+  }
+  for (int i = -600; i < 900; ++i)
+    for (int j = -2; j <= 2; ++j) {
+      const float f = static_cast<float>(i), g = static_cast<float>(j);
+      check(f, g + 0.5f, 0.25f);
+      check(f + 0.999f, 288.5f + g, 289.0f);
+      check(f * 289.0f, -f * 289.0f + g, 1.0e6f);
+      check(std::nextafter(f, -1e9f), std::nextafter(g, 1e9f), f * 0.5f);
+    }
+  EXPECT_EQ(different, 0u) << "of " << checked;
 }
 
 TEST(Noise, Eval_DifferentSeeds_DifferentValues) {

@@ -36,6 +36,12 @@ const LAYOUT_FIELDS = [
   'report.size', 'report.settings', 'report.e_ref', 'report.bits', 'report.groups_used',
   'report.coordinates_changed', 'report.measured_displacement', 'report.bound',
   'report.replaced_settings', 'report.settings_string',
+  'attribute.size', 'attribute.name', 'attribute.components', 'attribute.values',
+  'surface.size', 'surface.attributes', 'surface.attribute_count', 'surface.materials',
+  'finput.size', 'finput.positions', 'finput.vertex_count', 'finput.triangles',
+  'finput.triangle_count', 'finput.interior',
+  'fragment.size', 'fragment.name', 'fragment.positions', 'fragment.vertex_count',
+  'fragment.triangles', 'fragment.triangle_count', 'fragment.interior', 'fragment.volume',
   'size_t', 'pointer',
 ];
 
@@ -414,6 +420,110 @@ class Payload {
       return result;
     } finally {
       if (handle) m._mb_cutters_free(handle);
+      for (const p of allocations) m._free(p);
+    }
+  }
+
+  /** The input surface's attributes and materials carried onto fragments that YOUR booleans cut
+   *  from cutters(indices, name) (C: mb_transfer_fragment_attributes(); docs/fragments.md): the
+   *  same values the native decode_fracture() gives its fragments. surface: { attributes:
+   *  [{ name ('TEXCOORD_0', 'NORMAL', 'TANGENT', 'COLOR_0', ... or any), components (1..4),
+   *  values: Float32Array, one element per triangle CORNER of `indices` }], materials: Int32Array
+   *  (one per triangle, >= 0 or -1) or omitted }. fragments: [{ positions: Float32Array (the
+   *  mesh's coordinates), indices: Uint32Array, interior: Uint8Array (one per triangle: 1 = made
+   *  by a cutter) }]. Returns one { name, positions, indices, interior, volume, attributes:
+   *  [{ name, components, values: Float32Array per vertex }], materials: Int32Array (the input's
+   *  number, -1 none, -2 a cut face) } per fragment: its vertices split where the corners'
+   *  attributes differ (UV seams, hard edges, the crack's rim), triangles in the same order. Cut
+   *  faces get a smooth NORMAL and interior TEXCOORD_0 in mesh units. Throws MeshbitsError
+   *  (invalid-argument for a bad surface or fragment, not-found, ...). Cost: O(n log n) for the
+   *  mesh and its cutters, O(t log t) per fragment. */
+  fragmentAttributes(indices, surface, fragments, name) {
+    const m = this.#live('fragmentAttributes');
+    const mb = this.#mb;
+    const L = mb._layout();
+    const fn = 'meshbits: fragmentAttributes';
+    if (!(indices instanceof Uint32Array) || indices.length % 3 !== 0) throw new TypeError(`${fn}: indices must be a Uint32Array of 3 per triangle`);
+    if (!surface || !Array.isArray(surface.attributes)) throw new TypeError(`${fn}: surface.attributes must be an array`);
+    if (!Array.isArray(fragments)) throw new TypeError(`${fn}: fragments must be an array`);
+    const nt = indices.length / 3;
+    const allocations = [];
+    const alloc = (n) => { const p = m._malloc(Math.max(n, 4)); if (!p) throw new MeshbitsError('out-of-memory', 100, 'out of memory'); allocations.push(p); return p; };
+    const copy = (a) => { const p = mb._copyIn(a); allocations.push(p); return p; };
+    let handle = 0;
+    try {
+      const u32 = () => m.HEAPU32;
+      const attrs = alloc(L['attribute.size'] * Math.max(surface.attributes.length, 1));
+      surface.attributes.forEach((a, i) => {
+        if (typeof a.name !== 'string') throw new TypeError(`${fn}: surface.attributes[${i}].name must be a string`);
+        if (!(a.values instanceof Float32Array) || a.values.length !== 3 * nt * a.components) throw new TypeError(`${fn}: surface.attributes[${i}] ('${a.name}').values must be a Float32Array of 3 x ${nt} triangles x ${a.components} components`);
+        const at = attrs + i * L['attribute.size'];
+        const namePtr = mb._cstringIn(a.name, alloc);
+        const values = copy(a.values);
+        u32()[(at + L['attribute.name']) >> 2] = namePtr;
+        u32()[(at + L['attribute.components']) >> 2] = a.components >>> 0;
+        u32()[(at + L['attribute.values']) >> 2] = values;
+      });
+      let materials = 0;
+      if (surface.materials !== undefined && surface.materials !== null) {
+        if (!(surface.materials instanceof Int32Array) || surface.materials.length !== nt) throw new TypeError(`${fn}: surface.materials must be an Int32Array of one per triangle`);
+        materials = copy(surface.materials);
+      }
+      const surf = alloc(L['surface.size']);
+      u32()[(surf + L['surface.attributes']) >> 2] = attrs;
+      u32()[(surf + L['surface.attribute_count']) >> 2] = surface.attributes.length;
+      u32()[(surf + L['surface.materials']) >> 2] = materials;
+      const inputs = alloc(L['finput.size'] * Math.max(fragments.length, 1));
+      fragments.forEach((f, i) => {
+        if (!(f.positions instanceof Float32Array) || f.positions.length % 3 !== 0) throw new TypeError(`${fn}: fragments[${i}].positions must be a Float32Array of x,y,z`);
+        if (!(f.indices instanceof Uint32Array) || f.indices.length % 3 !== 0) throw new TypeError(`${fn}: fragments[${i}].indices must be a Uint32Array of 3 per triangle`);
+        if (!(f.interior instanceof Uint8Array) || f.interior.length !== f.indices.length / 3) throw new TypeError(`${fn}: fragments[${i}].interior must be a Uint8Array of one per triangle`);
+        const at = inputs + i * L['finput.size'];
+        const pos = copy(f.positions), tri = copy(f.indices), inner = copy(f.interior);
+        u32()[(at + L['finput.positions']) >> 2] = pos;
+        u32()[(at + L['finput.vertex_count']) >> 2] = f.positions.length / 3;
+        u32()[(at + L['finput.triangles']) >> 2] = tri;
+        u32()[(at + L['finput.triangle_count']) >> 2] = f.indices.length / 3;
+        u32()[(at + L['finput.interior']) >> 2] = inner;
+      });
+      const pos = copy(this.#positions), tri = copy(indices);
+      const namePtr = name === undefined || name === null ? 0 : mb._cstringIn(String(name), alloc);
+      const out = alloc(4);
+      u32()[out >> 2] = 0;
+      mb._check(m._mb_transfer_fragment_attributes(pos, this.#vertexCount, tri, nt, namePtr, surf, inputs, fragments.length, out));
+      handle = u32()[out >> 2];
+      const frag = alloc(L['fragment.size']), attr = alloc(L['attribute.size']);
+      const result = [];
+      for (let i = 0; i < m._mb_fragments_count(handle); ++i) {
+        mb._check(m._mb_fragments_get(handle, i, frag));
+        const U = m.HEAPU32, buf = m.HEAPU8.buffer;
+        const vc = U[(frag + L['fragment.vertex_count']) >> 2], tc = U[(frag + L['fragment.triangle_count']) >> 2];
+        const piece = {
+          name: mb._cstring(U[(frag + L['fragment.name']) >> 2]),
+          positions: new Float32Array(buf, U[(frag + L['fragment.positions']) >> 2], 3 * vc).slice(),
+          indices: new Uint32Array(buf, U[(frag + L['fragment.triangles']) >> 2], 3 * tc).slice(),
+          interior: new Uint8Array(buf, U[(frag + L['fragment.interior']) >> 2], tc).slice(),
+          volume: new Float64Array(buf, frag + L['fragment.volume'], 1)[0],
+          attributes: [],
+          materials: null,
+        };
+        for (let k = 0; k < m._mb_fragment_attribute_count(handle, i); ++k) {
+          mb._check(m._mb_fragment_attribute(handle, i, k, attr));
+          const A = m.HEAPU32;
+          const components = A[(attr + L['attribute.components']) >> 2];
+          piece.attributes.push({
+            name: mb._cstring(A[(attr + L['attribute.name']) >> 2]),
+            components,
+            values: new Float32Array(m.HEAPU8.buffer, A[(attr + L['attribute.values']) >> 2], components * vc).slice(),
+          });
+        }
+        const mp = m._mb_fragment_materials(handle, i);
+        piece.materials = mp ? new Int32Array(m.HEAPU8.buffer, mp, tc).slice() : new Int32Array(tc).fill(-1);
+        result.push(piece);
+      }
+      return result;
+    } finally {
+      if (handle) m._mb_fragments_free(handle);
       for (const p of allocations) m._free(p);
     }
   }

@@ -34,6 +34,21 @@ static const uint32_t kLayout[] = {
     offsetof(mb_embed_report, coordinates_changed),
     offsetof(mb_embed_report, measured_displacement), offsetof(mb_embed_report, bound),
     offsetof(mb_embed_report, replaced_settings), offsetof(mb_embed_report, settings_string),
+    /* mb_attribute */
+    sizeof(mb_attribute), offsetof(mb_attribute, name), offsetof(mb_attribute, components),
+    offsetof(mb_attribute, values),
+    /* mb_surface */
+    sizeof(mb_surface), offsetof(mb_surface, attributes), offsetof(mb_surface, attribute_count),
+    offsetof(mb_surface, materials),
+    /* mb_fragment_input */
+    sizeof(mb_fragment_input), offsetof(mb_fragment_input, positions),
+    offsetof(mb_fragment_input, vertex_count), offsetof(mb_fragment_input, triangles),
+    offsetof(mb_fragment_input, triangle_count), offsetof(mb_fragment_input, interior),
+    /* mb_fragment */
+    sizeof(mb_fragment), offsetof(mb_fragment, name), offsetof(mb_fragment, positions),
+    offsetof(mb_fragment, vertex_count), offsetof(mb_fragment, triangles),
+    offsetof(mb_fragment, triangle_count), offsetof(mb_fragment, interior),
+    offsetof(mb_fragment, volume),
     /* scalars */
     sizeof(size_t), sizeof(void*)};
 

@@ -10,4 +10,7 @@ class task_arena {
     return f();
   }
 };
+namespace this_task_arena {
+inline int max_concurrency() { return 1; }
+}  // namespace this_task_arena
 }  // namespace tbb

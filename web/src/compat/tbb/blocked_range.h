@@ -1,0 +1,23 @@
+// Stand-in for tbb::blocked_range in the WebAssembly build (no threads): the whole range, never
+// split (tbb::parallel_for(range, body) in parallel_for.h calls body once). See README.md.
+#pragma once
+
+#include <cstddef>
+
+namespace tbb {
+template <class Value>
+class blocked_range {
+ public:
+  blocked_range(Value begin, Value end, std::size_t grainsize = 1)
+      : begin_(begin), end_(end), grainsize_(grainsize) {}
+  Value begin() const { return begin_; }
+  Value end() const { return end_; }
+  std::size_t size() const { return static_cast<std::size_t>(end_ - begin_); }
+  bool empty() const { return !(begin_ < end_); }
+  std::size_t grainsize() const { return grainsize_; }
+
+ private:
+  Value begin_, end_;
+  std::size_t grainsize_;
+};
+}  // namespace tbb

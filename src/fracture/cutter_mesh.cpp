@@ -10,6 +10,7 @@
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
 #include "meshbits/fracture/marching_cubes.hpp"
+#include "volume_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -580,9 +581,10 @@ struct VolumeGrid {
   double scale = 1;
   double R[3][3] = {};
 
-  // Marching cubes, then the placement (p_mesh = position + scale * R * p).
-  SolidMesh surface(const ScalarGrid& g) const {
-    SolidMesh m = marching_cubes(g, threshold);
+  // Marching cubes, then the placement (p_mesh = position + scale * R * p). `g` is `grid` or its
+  // window from sample `first` (marching_cubes_window()).
+  SolidMesh surface(const ScalarGrid& g, const std::array<int64_t, 3>& first = {0, 0, 0}) const {
+    SolidMesh m = marching_cubes_window(g, threshold, first);
     for (size_t v = 0; v < m.vertex_count(); ++v) {
       const Vec3d p = m.vertex(v);
       for (int r = 0; r < 3; ++r)
@@ -591,24 +593,41 @@ struct VolumeGrid {
     return m;
   }
 
+  // The grid with every sample outside `range` set to NaN gives the crop; its surface is that of
+  // the window of the range plus one NaN sample each side (within the grid), which is all that
+  // is copied and scanned (marching_cubes_window(): the same triangles in the same order).
   std::optional<SolidMesh> crop(const Box3& box) const {
     const VolumeSampleRange range = sample_range(R, position, scale, grid, box);
     if (range.empty) return SolidMesh{};
     if (range.all) return std::nullopt;
     const int64_t n = grid.nx;
-    ScalarGrid g = grid;
+    std::array<int64_t, 3> lo{}, size{};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max<int64_t>(0, int64_t{range.first[a]} - 1);
+      size[a] = std::min<int64_t>(n - 1, int64_t{range.last[a]} + 1) - lo[a] + 1;
+    }
+    ScalarGrid g;
+    g.nx = static_cast<uint32_t>(size[0]);
+    g.ny = static_cast<uint32_t>(size[1]);
+    g.nz = static_cast<uint32_t>(size[2]);
+    g.origin = grid.origin;
+    g.spacing = grid.spacing;
+    g.values.resize(static_cast<size_t>(size[0] * size[1] * size[2]));
     bool inside = false;
-    for (int64_t k = 0; k < n; ++k)
-      for (int64_t j = 0; j < n; ++j)
-        for (int64_t i = 0; i < n; ++i) {
-          double& v = g.values[static_cast<size_t>((k * n + j) * n + i)];
-          if (!range.contains(static_cast<uint32_t>(i), static_cast<uint32_t>(j), static_cast<uint32_t>(k)))
+    for (int64_t k = 0; k < size[2]; ++k)
+      for (int64_t j = 0; j < size[1]; ++j)
+        for (int64_t i = 0; i < size[0]; ++i) {
+          const int64_t fi = lo[0] + i, fj = lo[1] + j, fk = lo[2] + k;
+          double& v = g.values[static_cast<size_t>((k * size[1] + j) * size[0] + i)];
+          if (!range.contains(static_cast<uint32_t>(fi), static_cast<uint32_t>(fj), static_cast<uint32_t>(fk))) {
             v = std::numeric_limits<double>::quiet_NaN();
-          else
+          } else {
+            v = grid.values[static_cast<size_t>((fk * n + fj) * n + fi)];
             inside |= v > threshold;
+          }
         }
     if (!inside) return SolidMesh{};  // no part of the region near the box
-    SolidMesh m = surface(g);
+    SolidMesh m = surface(g, lo);
     if (signed_volume(m) < 0)  // as finish(): the placement may mirror
       for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
     return m;
@@ -627,20 +646,31 @@ VolumeSampleRange volume_sample_range(const VolumeCutterParams& vol, const Box3&
   return sample_range(R, vol.position, vol.scale, grid, box);
 }
 
-Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol, CutterCrop* crop) {
+namespace {
+
+// make_volume_cutter() and make_volume_cutter_from_samples(): `samples` empty: call vol.field
+// for every sample of the region; else they are its values (moved into the grid, no copy).
+Result<SolidMesh> volume_cutter(const VolumeCutterParams& vol, std::vector<double>* samples, CutterCrop* crop) {
   if (crop) *crop = CutterCrop{};
   const uint32_t q = vol.quality;
   if (q < 2 || q > 512) return invalid("volumetric cutter: quality " + std::to_string(q) + " is outside [2, 512]");
-  if (!vol.field) return invalid("volumetric cutter: no field");
+  if (!samples && !vol.field) return invalid("volumetric cutter: no field");
   if (!(vol.scale > 0) || !std::isfinite(vol.scale)) return invalid("volumetric cutter: scale must be finite and > 0");
   if (!finite(vol.position) || !finite(vol.euler) || !std::isfinite(vol.threshold))
     return invalid("volumetric cutter: position, rotation or threshold is not finite");
+  const size_t count = size_t{q} * q * q;
+  if (samples && samples->size() != count)
+    return invalid("volumetric cutter: " + std::to_string(samples->size()) + " samples given for a grid of " +
+                   std::to_string(count));
   auto plan = std::make_shared<VolumeGrid>();
   ScalarGrid& grid = plan->grid;
   grid.nx = grid.ny = grid.nz = q;
   grid.origin = {-1, -1, -1};
   grid.spacing = 2.0 / (q - 1);
-  grid.values.resize(size_t{q} * q * q);
+  if (samples)
+    grid.values = std::move(*samples);
+  else
+    grid.values.resize(count);
   plan->threshold = vol.threshold;
   plan->position = vol.position;
   plan->scale = vol.scale;
@@ -657,7 +687,7 @@ Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol, CutterCrop* 
           value = std::numeric_limits<double>::quiet_NaN();  // outside the region: not evaluated
           continue;
         }
-        const double v = vol.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k);
+        const double v = samples ? value : vol.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k);
         if (!std::isfinite(v)) return invalid("volumetric cutter: the field is not finite at a grid sample");
         value = v;
         inside += v > vol.threshold;
@@ -665,13 +695,24 @@ Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol, CutterCrop* 
   if (inside == 0)
     return invalid("volumetric cutter: the cutter is empty (no sample of the field is above the threshold)");
   if (vol.max_triangles) {
-    const uint64_t count = marching_cubes_triangle_count(grid, vol.threshold);
-    if (count > vol.max_triangles)
-      return too_many("volumetric cutter", count, vol.max_triangles, " in its surface");
+    const uint64_t triangles = marching_cubes_triangle_count(grid, vol.threshold);
+    if (triangles > vol.max_triangles)
+      return too_many("volumetric cutter", triangles, vol.max_triangles, " in its surface");
   }
   Result<SolidMesh> full = finish(plan->surface(grid), "volumetric cutter");
   if (crop && full) *crop = [plan](const Box3& box) { return plan->crop(box); };
   return full;
+}
+
+}  // namespace
+
+Result<SolidMesh> make_volume_cutter(const VolumeCutterParams& vol, CutterCrop* crop) {
+  return volume_cutter(vol, nullptr, crop);
+}
+
+Result<SolidMesh> make_volume_cutter_from_samples(const VolumeCutterParams& vol, std::vector<double> samples,
+                                                  CutterCrop* crop) {
+  return volume_cutter(vol, &samples, crop);
 }
 
 }  // namespace meshbits

@@ -12,6 +12,7 @@
 
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
+#include "volume_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -129,8 +130,8 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
   VolumeSampleRange range;
   range.all = true;
   if (!region.empty()) range = volume_sample_range(p, region);
-  // Sample the field on the builder's grid (-1 + spacing * i, x fastest) in parallel first; the
-  // builder then reads the table (it calls the field once per sample, in order).
+  // Sample the field on the builder's grid (-1 + spacing * i, x fastest) in parallel, the
+  // samples the region needs only; the builder takes the table over as its grid.
   std::vector<double> values(size_t{q} * q * q);
   auto slab = [&](size_t k) {
     const float z = static_cast<float>(-1 + spacing * static_cast<double>(k));
@@ -147,13 +148,8 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
     tbb::parallel_for(size_t{0}, size_t{q}, slab);
   else
     for (size_t k = 0; k < q; ++k) slab(k);
-  p.field = [&values, q, spacing](double x, double y, double z) {
-    auto index = [&](double c) {
-      return std::min<size_t>(q - 1, static_cast<size_t>(std::max(0L, std::lround((c + 1) / spacing))));
-    };
-    return values[(index(z) * q + index(y)) * q + index(x)];
-  };
-  Result<SolidMesh> solid = make_volume_cutter(p, crop);  // the crop keeps its own copy of the samples
+  // The crop keeps the samples (moved, not copied).
+  Result<SolidMesh> solid = make_volume_cutter_from_samples(p, std::move(values), crop);
   // Nothing of the volume over the region: build it whole, for make_recipe_cutters()' own
   // messages (the cutter is empty, or lies outside the mesh's box).
   if (!region.empty() && (!solid || !bounds(*solid).overlaps(region)))

@@ -1,7 +1,9 @@
 // Marching tetrahedra over the Freudenthal decomposition (see include/meshbits/fracture/marching_cubes.hpp).
 #include "meshbits/fracture/marching_cubes.hpp"
+#include "volume_internal.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <unordered_map>
 
@@ -21,6 +23,7 @@ struct Builder {
   const ScalarGrid& g;
   double threshold;
   int64_t px, py, pz;  // padded dimensions (grid + one layer each side)
+  std::array<int64_t, 3> first{};  // index of sample (0, 0, 0) in the grid positions refer to
   SolidMesh out;
   std::unordered_map<uint64_t, uint32_t> crossing;  // (lower padded index * 8 + direction) -> vertex
 
@@ -53,8 +56,9 @@ struct Builder {
       if (!(t >= kMinT)) t = kMinT;  // also catches NaN
       if (t > 1 - kMinT) t = 1 - kMinT;
     }
-    const Vec3d p = position(double(a[0]) + t * double(b[0] - a[0]), double(a[1]) + t * double(b[1] - a[1]),
-                             double(a[2]) + t * double(b[2] - a[2]));
+    const Vec3d p = position(double(a[0] + first[0]) + t * double(b[0] - a[0]),
+                             double(a[1] + first[1]) + t * double(b[1] - a[1]),
+                             double(a[2] + first[2]) + t * double(b[2] - a[2]));
     out.positions.insert(out.positions.end(), p.begin(), p.end());
     return it->second;
   }
@@ -133,7 +137,7 @@ uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold)
   assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
   if (grid.nx == 0 || grid.ny == 0 || grid.nz == 0) return 0;
   const Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2,
-                  {},   {}};
+                  {},   {},  {}};
   uint64_t n = 0;
   // The loops of Builder::run() and cell_tet(): a tetrahedron with 1 or 3 corners inside gives one
   // triangle, with 2 inside two.
@@ -155,13 +159,22 @@ uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold)
   return n;
 }
 
-SolidMesh marching_cubes(const ScalarGrid& grid, double threshold) {
+SolidMesh marching_cubes_window(const ScalarGrid& grid, double threshold, const std::array<int64_t, 3>& first) {
   assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
-  Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, {}, {}};
+  Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, first, {}, {}};
   if (grid.nx == 0 || grid.ny == 0 || grid.nz == 0) return {};
+  // The output's size, known in O(n) without allocating: no regrowth (copies, fresh pages).
+  const uint64_t triangles = marching_cubes_triangle_count(grid, threshold);
+  b.out.triangles.reserve(3 * triangles);
+  b.out.positions.reserve(3 * (triangles / 2 + 2));  // closed: V = T / 2 + 2 per sphere-like piece
+  b.crossing.reserve(triangles / 2 + 2);
   b.run();
   b.out.interior.assign(b.out.triangle_count(), 0);
   return std::move(b.out);
+}
+
+SolidMesh marching_cubes(const ScalarGrid& grid, double threshold) {
+  return marching_cubes_window(grid, threshold, {0, 0, 0});
 }
 
 }  // namespace meshbits

@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
+
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include "meshbits/core/reservoir.hpp"
 #include "meshbits/fracture/fragment_attributes.hpp"
@@ -336,20 +340,50 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
         !ok)
       return failing(FractureStep::kOptions, ok.error());
   const SolidMesh solid = solid_of(positions, triangles);
+  // The input check and the cutters (which need only the mesh's box) side by side on the
+  // arena's threads; with one thread, one after the other, the cutters only for a valid mesh.
+  // Either way the check's error comes first, and neither result depends on the threads.
   PrepareMeshOptions po;
   po.surface = options.surface;
-  Result<PreparedMesh> prepared = prepare_mesh(solid, engine, po);
+  std::optional<Result<PreparedMesh>> prepared_or;
+  std::optional<Result<RecipeCutters>> cutters_or;
+  const double check_started = ms_since(t0);
+  auto check = [&] {
+    const auto tc = Clock::now();
+    prepared_or.emplace(prepare_mesh(solid, engine, po));
+    out.ms.check_mesh = check_started + ms_since(tc);
+  };
+  auto build = [&] {
+    const auto tb = Clock::now();
+    cutters_or.emplace(
+        make_recipe_cutters(out.recipe, solid, decode_cutter_options(options.cutters, engine)));
+    out.ms.cutters = ms_since(tb);
+  };
+  const uint32_t threads = options.fracture.threads;
+  auto both = [&] {
+    if (threads == 1 || tbb::this_task_arena::max_concurrency() < 2) {
+      check();
+      if (*prepared_or) build();
+      return;
+    }
+    tbb::task_group side;
+    side.run(build);
+    check();
+    side.wait();
+  };
+  if (threads == 0) {
+    both();
+  } else {
+    tbb::task_arena arena(static_cast<int>(threads));  // 1: also keeps the CGAL test sequential
+    arena.execute(both);
+  }
+  Result<PreparedMesh>& prepared = *prepared_or;
   if (!prepared) return failing(FractureStep::kMesh, prepared.error());
   out.repair = prepared->report;
   out.mesh_triangles = solid.triangle_count();
-  out.ms.check_mesh = ms_since(t0);
-
-  t0 = Clock::now();
-  Result<RecipeCutters> cutters =
-      make_recipe_cutters(out.recipe, solid, decode_cutter_options(options.cutters, engine));
+  Result<RecipeCutters>& cutters = *cutters_or;
   if (!cutters) return failing(FractureStep::kCutters, cutters.error());
   out.cutter_triangles = cutters->triangle_count();
-  out.ms.cutters = ms_since(t0);
 
   t0 = Clock::now();
   FractureOptions fo = options.fracture;

@@ -145,7 +145,9 @@ Result<RecipeCutters> decode_cutters(std::span<const float> positions,
 
 struct DecodeFractureOptions {
   std::string name;          // fracture record (empty: 'fracture', else the only fracture record)
-  FractureOptions fracture;  // threads etc.; check_input is ignored (the mesh is checked anyway)
+  // threads etc.; check_input is ignored (the mesh is checked anyway). threads also bounds the
+  // mesh check and the cutters (1: the calling thread only; 0: TBB's default arena).
+  FractureOptions fracture;
   RecipeCutterOptions cutters;  // engine nullptr: the `engine` argument
   // Explode factor (for viewing; 0: no offset): each fragment's offset is
   //   explode x (the mesh's bounding-box diagonal) x s,   s = A / c,
@@ -173,6 +175,8 @@ struct DecodeFractureOptions {
   const SurfaceAttributes* attributes = nullptr;
 };
 
+// check_mesh and cutters run side by side when fracture.threads != 1 (their sum can exceed the
+// time they took together).
 struct FractureTimings {  // wall-clock milliseconds of decode_fracture()'s steps
   double decode = 0;      // locate the payload, find and decode the record
   double check_mesh = 0;  // prepare_mesh(): repairs and check_solid() of every part

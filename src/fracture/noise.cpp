@@ -71,14 +71,16 @@ P3 seed_shift(uint32_t seed) {
           static_cast<float>(hash3(0, 0, 1, seed) >> 8) * k};
 }
 
-// glm::perlin(vec3)'s hash and gradient arithmetic, looked up: permute() of the integers in
-// [-kPermuteRange, kPermuteRange) and the normalised gradient of the hash values in the same
-// range, each computed once with GLM's own expressions (componentwise float operations, so the
-// scalar lookup has the same bits as GLM's vec4 arithmetic). Any other argument (none occurs:
-// the lattice values are mod289() results and their sums) falls back to GLM's expressions.
-constexpr int kPermuteRange = 1024;
+// glm::perlin(vec3)'s hash and gradient arithmetic, looked up. Its lattice values are
+// integer-valued floats: mod289() of floor(p) is in [0, 289], and permute() (mod289 of
+// (34x + 1)x) of an integer is again one, small, so their sums are exact and can be carried as
+// ints. permute() of the integers in [-kPermuteRange, kPermuteRange) and the normalised gradient
+// of the same integers are computed once with GLM's own expressions (componentwise float
+// operations: the scalar lookup has the bits of GLM's vec4 arithmetic); any other argument
+// (none occurs) falls back to those expressions.
+constexpr int kPermuteRange = 2048;
 struct PerlinTables {
-  std::vector<float> permute;    // permute(i - kPermuteRange)
+  std::vector<int> permute;      // permute(i - kPermuteRange)
   std::vector<glm::vec3> grads;  // gradient(i - kPermuteRange)
 
   static float permute_formula(float x) { return glm::detail::permute(x); }
@@ -102,23 +104,19 @@ struct PerlinTables {
     permute.resize(2 * kPermuteRange);
     grads.resize(2 * kPermuteRange);
     for (int i = 0; i < 2 * kPermuteRange; ++i) {
-      permute[static_cast<size_t>(i)] = permute_formula(static_cast<float>(i - kPermuteRange));
+      permute[static_cast<size_t>(i)] =
+          static_cast<int>(permute_formula(static_cast<float>(i - kPermuteRange)));
       grads[static_cast<size_t>(i)] = gradient_formula(static_cast<float>(i - kPermuteRange));
     }
   }
-  // The table index of an integer-valued x in range, else -1.
-  static int index(float x) {
-    if (!(x >= -kPermuteRange && x < kPermuteRange)) return -1;
-    const int i = static_cast<int>(x);
-    return static_cast<float>(i) == x ? i + kPermuteRange : -1;
+  static bool in_table(int x) { return x >= -kPermuteRange && x < kPermuteRange; }
+  int perm(int x) const {
+    return in_table(x) ? permute[static_cast<size_t>(x + kPermuteRange)]
+                       : static_cast<int>(permute_formula(static_cast<float>(x)));
   }
-  float perm(float x) const {
-    const int i = index(x);
-    return i >= 0 ? permute[static_cast<size_t>(i)] : permute_formula(x);
-  }
-  glm::vec3 grad(float h) const {
-    const int i = index(h);
-    return i >= 0 ? grads[static_cast<size_t>(i)] : gradient_formula(h);
+  glm::vec3 grad(int h) const {
+    return in_table(h) ? grads[static_cast<size_t>(h + kPermuteRange)]
+                       : gradient_formula(static_cast<float>(h));
   }
 };
 
@@ -141,15 +139,19 @@ float perlin3(float x, float y, float z) {
   Pi1 = glm::detail::mod289(Pi1);
   const glm::vec3 Pf0 = glm::fract(Position);
   const glm::vec3 Pf1 = Pf0 - T(1);
+  // Integers in [0, 289] (see PerlinTables): the float sums below are these int sums.
+  const int x0 = static_cast<int>(Pi0.x), x1 = static_cast<int>(Pi1.x);
+  const int y0 = static_cast<int>(Pi0.y), y1 = static_cast<int>(Pi1.y);
+  const int z0 = static_cast<int>(Pi0.z), z1 = static_cast<int>(Pi1.z);
   // ixy = permute(permute(ix) + iy) with ix = (x0, x1, x0, x1), iy = (y0, y0, y1, y1).
-  const float px0 = t.perm(Pi0.x), px1 = t.perm(Pi1.x);
-  const float h00 = t.perm(px0 + Pi0.y), h10 = t.perm(px1 + Pi0.y), h01 = t.perm(px0 + Pi1.y),
-              h11 = t.perm(px1 + Pi1.y);
+  const int px0 = t.perm(x0), px1 = t.perm(x1);
+  const int h00 = t.perm(px0 + y0), h10 = t.perm(px1 + y0), h01 = t.perm(px0 + y1),
+            h11 = t.perm(px1 + y1);
   // ixy0 = permute(ixy + iz0), ixy1 = permute(ixy + iz1), then their gradients.
-  const glm::vec3 g000 = t.grad(t.perm(h00 + Pi0.z)), g100 = t.grad(t.perm(h10 + Pi0.z)),
-                  g010 = t.grad(t.perm(h01 + Pi0.z)), g110 = t.grad(t.perm(h11 + Pi0.z));
-  const glm::vec3 g001 = t.grad(t.perm(h00 + Pi1.z)), g101 = t.grad(t.perm(h10 + Pi1.z)),
-                  g011 = t.grad(t.perm(h01 + Pi1.z)), g111 = t.grad(t.perm(h11 + Pi1.z));
+  const glm::vec3 g000 = t.grad(t.perm(h00 + z0)), g100 = t.grad(t.perm(h10 + z0)),
+                  g010 = t.grad(t.perm(h01 + z0)), g110 = t.grad(t.perm(h11 + z0));
+  const glm::vec3 g001 = t.grad(t.perm(h00 + z1)), g101 = t.grad(t.perm(h10 + z1)),
+                  g011 = t.grad(t.perm(h01 + z1)), g111 = t.grad(t.perm(h11 + z1));
 
   const T n000 = glm::dot(g000, Pf0);
   const T n100 = glm::dot(g100, glm::vec3(Pf1.x, Pf0.y, Pf0.z));

@@ -153,9 +153,22 @@ Result<PreparedMesh> prepare_mesh(const SolidMesh& mesh, const BooleanEngine& en
       if (open_or_junction[t]) closed[part_of[t]] = 0;
   }
 
+  // A mesh that is one part needing no repair is returned as it is (step 4): known here, without
+  // extracting it, when no triangle was removed or flipped, every vertex is used (the part's
+  // bounds, hence its signed volume, are then the mesh's) and it is not inside out.
+  bool any_flip = false;
+  for (uint32_t t = 0; t < nt && !any_flip; ++t) any_flip = flip[t] && orientable[part_of[t]];
+  bool as_is = parts == 1 && nt == nt_in && !any_flip;
+  if (as_is) {
+    std::vector<uint8_t> used(nv, 0);
+    for (uint32_t v : tris) used[v] = 1;
+    as_is = std::all_of(used.begin(), used.end(), [](uint8_t u) { return u != 0; }) &&
+            !(closed[0] && orientable[0] && signed_volume(mesh) < 0);
+  }
+
   // Extract the parts (own vertices, numbered by first use), flipped where step 3 says.
   std::vector<MeshPart> result(parts);
-  {
+  if (!as_is) {
     std::vector<uint32_t> remap(nv, UINT32_MAX), owner(nv, UINT32_MAX);
     for (uint32_t t = 0; t < nt; ++t) {
       const uint32_t p = part_of[t];
@@ -176,7 +189,7 @@ Result<PreparedMesh> prepare_mesh(const SolidMesh& mesh, const BooleanEngine& en
     }
   }
   std::vector<uint8_t> inverted(parts, 0);
-  for (size_t p = 0; p < parts; ++p) {
+  for (size_t p = 0; p < parts && !as_is; ++p) {
     SolidMesh& m = result[p].mesh;
     if (closed[p] && orientable[p] && signed_volume(m) < 0) {
       inverted[p] = 1;
@@ -190,7 +203,7 @@ Result<PreparedMesh> prepare_mesh(const SolidMesh& mesh, const BooleanEngine& en
   }
 
   // 4. Solids and surfaces.
-  const bool untouched = parts == 1 && !rep.repaired();
+  const bool untouched = parts == 1 && !rep.repaired();  // as_is implies it
   for (size_t p = 0; p < parts; ++p) {
     const std::string what = parts == 1 ? std::string("mesh")
                                         : std::string("part ")

@@ -475,6 +475,22 @@ TEST(AoRecord, EmbeddedRecordDecodesAgainstTheEncodedMeshAndKeepsOtherRecords) {
     EXPECT_EQ(read_ao_record(*stored, coarse).status(), Status::kInvalidMesh);
   }
   EXPECT_EQ(read_ao_record(blob, lay2).status(), Status::kInvalidArgument);
+  // Other settings while the AO record is kept are refused by the one rule
+  // (record_tied_to_settings(), shared with encode_ao()), and nothing is written.
+  const std::vector<float> kept = xyz;
+  EmbedOptions other;
+  other.settings = ReservoirSettings::fixed(4);
+  Result<WriteReport> refused = embed_records(xyz, {blob}, other);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status(), Status::kInvalidArgument);
+  EXPECT_NE(refused.error().message.find("the mesh's ao record 'ao' is tied to its current settings"),
+            std::string::npos)
+      << refused.error().message;
+  EXPECT_EQ(xyz, kept);
+  // Writing the AO record itself anew under the new settings is not blocked by it.
+  const std::string written[] = {"ao"};
+  EXPECT_FALSE(record_tied_to_settings(p->container.records, written, p->container.settings, 0));
+  EXPECT_TRUE(record_tied_to_settings(p->container.records, {}, p->container.settings, 0));
 }
 
 // docs/format.md section 10, "Example": the Box sample's 8 corners, AO 1 everywhere.

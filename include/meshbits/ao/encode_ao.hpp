@@ -195,18 +195,10 @@ inline Result<Planned> plan(MeshRef mesh, const EncodeAoOptions& o) {
                              : res.default_settings();
   if (!p.plan.settings.valid()) return R(Status::kInvalidArgument, "invalid reservoir settings");
   if (existing && !o.replace_all && !(existing->container.settings == p.plan.settings)) {
-    for (const Record& r : existing->container.records) {
-      if (r.name != o.name && (r.type == RecordType::kAo || r.type == RecordType::kFracture)) {
-        std::string m = "the mesh carries a ";
-        m += record_type_name(r.type);
-        m += " record ('";
-        m += escape_name(r.name);
-        m += "') tied to its current settings (";
-        m += existing->container.settings.describe(res.stats().e_ref);
-        m += "), which cannot change while it is kept";
-        return R(Status::kInvalidArgument, m);
-      }
-    }
+    const std::string written[] = {o.name};
+    if (std::optional<Error> tied = record_tied_to_settings(
+            existing->container.records, written, existing->container.settings, res.stats().e_ref))
+      return R(*tied);
   }
   p.plan.e_ref = res.stats().e_ref;
   p.plan.vertices = res.vertex_count();

@@ -177,6 +177,30 @@ struct EmbedOptions {
 // Adds `records` to the container in the mesh (replacing records of the same name), or creates
 // one, and writes it. On any error the positions are unchanged. The result is verified by
 // locating and reading it back before returning.
+
+// AO values are per group and fracture geometry is quantized in the masked bounding box: both
+// depend on the reservoir settings, so neither can be carried over to other settings. The error
+// for changing the settings from `current` while `records` keeps such a record that is not being
+// written anew (its name not in `being_written`): the first one, in record order; none: nullopt.
+// The one rule behind embed_records() and encode_ao(). O(records x being_written).
+inline std::optional<Error> record_tied_to_settings(std::span<const Record> records,
+                                                    std::span<const std::string> being_written,
+                                                    const ReservoirSettings& current,
+                                                    int32_t e_ref) {
+  for (const Record& r : records) {
+    if (r.type != RecordType::kAo && r.type != RecordType::kFracture) continue;
+    if (std::find(being_written.begin(), being_written.end(), r.name) != being_written.end()) continue;
+    return Error{Status::kInvalidArgument,
+                 std::string("the mesh's ")
+                     .append(record_type_name(r.type))
+                     .append(" record '")
+                     .append(escape_name(r.name))
+                     .append("' is tied to its current settings (")
+                     .append(current.describe(e_ref))
+                     .append("); keep those settings, or re-create that record after changing them")};
+  }
+  return std::nullopt;
+}
 inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Record> records,
                                          const EmbedOptions& options = {}) {
   using R = Result<WriteReport>;
@@ -219,19 +243,10 @@ inline Result<WriteReport> embed_records(std::span<float> xyz, std::vector<Recor
   const bool replace = existing && !(*existing_settings == c.settings);
   // A redundant container is destroyed before anything else is written over it (section 12).
   const bool destroy_redundant = existing && existing->redundancy && (replace || redundancy == 0);
-  if (replace) {
-    // AO values are per group and fracture geometry is quantized in the masked bounding box: both
-    // depend on the settings, so they cannot be carried over to other settings.
-    for (const Record& r : c.records) {
-      const bool kept = std::find(new_names.begin(), new_names.end(), r.name) == new_names.end();
-      if (kept && (r.type == RecordType::kAo || r.type == RecordType::kFracture)) {
-        return R(Status::kInvalidArgument,
-                 std::string("the mesh carries a ") + record_type_name(r.type) + " record ('" + r.name +
-                     "') tied to its current settings (" + existing_settings->describe(res.stats().e_ref) +
-                     "); embed with those settings, or re-create that record after changing them");
-      }
-    }
-  }
+  if (replace)
+    if (std::optional<Error> tied =
+            record_tied_to_settings(c.records, new_names, *existing_settings, res.stats().e_ref))
+      return R(*tied);
   Result<WriteReport> rep = Result<WriteReport>(Status::kInvalidArgument, "unset");
   auto write = [&](const Reservoir& target) -> Result<WriteReport> {
     if (redundancy == 0) return write_payload(xyz, target, c);

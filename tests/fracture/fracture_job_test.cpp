@@ -17,6 +17,7 @@
 #include "meshbits/fracture/encode_fracture.hpp"
 #include "meshbits/fracture/fracture_job.hpp"
 #include "meshbits/fracture/fracture_recipe.hpp"
+#include "meshbits/fracture/marching_cubes.hpp"
 #include "recipe_examples.hpp"
 #include "testing/simple_obj.hpp"
 
@@ -290,6 +291,65 @@ TEST(CutterCrop, VolumeRegionIsTheCrop) {
   ASSERT_TRUE(cropped.has_value());
   EXPECT_EQ(cropped->positions.size(), part->positions.size());
   EXPECT_EQ(triangles_centred_in(*cropped, region), triangles_centred_in(*part, region));
+}
+
+}  // namespace
+}  // namespace meshbits
+
+namespace meshbits {
+namespace {
+
+// A volume's crop is marching cubes on its grid with every sample outside
+// volume_sample_range(box) set to NaN (cutter.hpp), computed over that range's window only
+// (marching_cubes_window()): the same positions and triangles, bit for bit, as the masked whole
+// grid. Identity placement, so the expected surface needs no transform. Boxes inside, across the
+// grid's boundary, a single cell, and beyond the padding.
+TEST(CutterCrop, VolumeCropEqualsTheMaskedGridsSurface) {
+  VolumeCutterParams v;
+  v.field = [](double x, double y, double z) {
+    return 0.75 - std::sqrt(x * x + y * y + z * z) + 0.15 * std::sin(7 * x) * std::cos(6 * y - 2 * z);
+  };
+  v.quality = 24;
+  CutterCrop crop;
+  ASSERT_TRUE(make_volume_cutter(v, &crop).ok());
+  ASSERT_TRUE(static_cast<bool>(crop));
+  ScalarGrid grid;
+  grid.nx = grid.ny = grid.nz = v.quality;
+  grid.origin = {-1, -1, -1};
+  grid.spacing = 2.0 / (v.quality - 1);
+  const uint32_t q = v.quality;
+  const std::vector<std::array<double, 6>> boxes = {
+      {-0.3, -0.2, -0.1, 0.2, 0.4, 0.3},    {0.5, 0.5, 0.5, 1.5, 1.5, 1.5},
+      {-1.2, -0.1, -0.9, -0.6, 0.1, 0.9},   {0.01, 0.02, 0.03, 0.02, 0.03, 0.04},
+      {-0.95, -0.95, -0.95, 0.95, 0.9, 0.95}, {0.6, -0.8, -1.5, 0.9, 0.8, -0.7}};
+  size_t nonempty = 0;
+  for (const auto& b : boxes) {
+    Box3 box;
+    box.extend({b[0], b[1], b[2]});
+    box.extend({b[3], b[4], b[5]});
+    const VolumeSampleRange range = volume_sample_range(v, box);
+    const std::optional<SolidMesh> got = crop(box);
+    if (range.all) {
+      EXPECT_FALSE(got.has_value());
+      continue;
+    }
+    ASSERT_TRUE(got.has_value());
+    nonempty += got->triangle_count() > 0;
+    grid.values.assign(size_t{q} * q * q, 0);
+    bool inside = false;
+    for (uint32_t k = 0; k < q; ++k)
+      for (uint32_t j = 0; j < q; ++j)
+        for (uint32_t i = 0; i < q; ++i) {
+          double& s = grid.values[(size_t{k} * q + j) * q + i];
+          s = range.contains(i, j, k) ? v.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k)
+                                      : std::nan("");
+          inside |= s > v.threshold;
+        }
+    const SolidMesh want = inside ? marching_cubes(grid, v.threshold) : SolidMesh{};
+    EXPECT_EQ(got->positions, want.positions) << b[0] << " " << b[1] << " " << b[2];
+    EXPECT_EQ(got->triangles, want.triangles) << b[0] << " " << b[1] << " " << b[2];
+  }
+  EXPECT_GE(nonempty, 4u);
 }
 
 }  // namespace

@@ -19,6 +19,13 @@ meshbits_add_library(render src/render/camera.cpp src/render/image.cpp src/rende
 target_link_libraries(meshbits_render PUBLIC meshbits_core PRIVATE embree TBB::tbb meshbits_warnings)
 # stb's headers are third-party: SYSTEM (no warnings from them).
 target_include_directories(meshbits_render SYSTEM PRIVATE /usr/include/stb)
+# The packet shading's loops over 16 lanes vectorise only when sqrt needs no errno branch and the
+# selects may be if-converted (no FP traps are enabled anyway). Neither option changes a value: no
+# reassociation, reciprocal or contraction (render_test and docs/render.md: the same bytes).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(src/render/render_embree.cpp PROPERTIES
+                              COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+endif()
 
 if(MESHBITS_BUILD_TESTS)
   # Determinism, the analytic silhouette, compare; the encode promise needs the AO module's

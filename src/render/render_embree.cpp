@@ -3,7 +3,7 @@
 // Pipeline: validate -> per mesh, world-space vertices and smooth vertex normals (area-weighted
 // face normals summed in double, surface faces only) -> one Embree triangle geometry per mesh ->
 // 32x32 tiles traced in parallel, each as 4x4-pixel packets (rtcIntersect16, coherent) -> shade
-// each hit on its own.
+// the 16 lanes of a packet as arrays (PacketShading; the antialiasing pass shades hit by hit).
 //
 // Determinism: every pixel is computed by exactly one task from its own ray and the read-only
 // scene; nothing is accumulated across pixels, so thread count and scheduling cannot change the
@@ -15,6 +15,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -231,6 +232,8 @@ struct Shader {
   float ambient = 0.25f;
   float background[4] = {0, 0, 0, 1};  // 0..1
   bool wireframe = false;
+  bool plain = true;    // no interior faces, AO, textures or wires: the packet shading's fast path
+  bool single = false;  // one mesh, with triangles: the packet shading's other fast path
   float wire_half_width = 0.5f;  // pixels
   // The camera, for projecting to pixels: image-plane units (at distance 1, or world units when
   // orthographic) times pixels_per_unit are pixels.
@@ -364,6 +367,208 @@ struct Shader {
     return false;
   }
 };
+
+#if defined(__GNUC__) || defined(__clang__)
+#define MESHBITS_INLINE [[gnu::always_inline]] inline
+#else
+#define MESHBITS_INLINE inline
+#endif
+// An AVX2 build of the packet shading next to the baseline one, chosen at load time (ifunc) by
+// the CPU: 8 lanes per instruction instead of 4. The same bytes from either: the same IEEE
+// operations in the same order (cmake/render.cmake builds this file with -ffp-contract=off: no
+// FMA in either).
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && defined(__linux__)
+#define MESHBITS_PACKET_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MESHBITS_PACKET_CLONES
+#endif
+
+// A packet's shading as arrays, one entry per lane: filled lane by lane from the hits (the
+// scattered loads: triangle, corner normals, colour, and AO, texel, wire test where used), then
+// shaded by loops over the 16 lanes that the compiler vectorises (4 lanes per SSE instruction).
+// The arithmetic of a lane is Shader::shade()'s and to_byte()'s, operation for operation and in
+// the same order (no fused or reassociated operations: no -ffast-math, -ffp-contract=off), so a
+// packet's bytes are exactly those of shading each hit alone, as the supersampling pass and
+// detail::render_reference() do (render_test compares them in every shading mode).
+struct PacketShading {
+  static constexpr int kLanes = 16;
+  const float* normals[kLanes];            // the hit mesh's vertex normals (a dummy zero on a miss)
+  alignas(64) uint32_t corner[3][kLanes];  // the hit triangle's vertices
+  alignas(64) float n[9][kLanes];  // the corner normals: n[3 * k + j] is corner k's component j
+  alignas(64) float base[3][kLanes];
+  alignas(64) float ao[kLanes];       // 1 without AO (shade * 1 is shade, bit for bit)
+  alignas(64) int32_t flat[kLanes];   // nonzero: shade with the geometric normal (interior face)
+  alignas(64) int32_t wire[kLanes];   // nonzero: on a wireframe line
+  alignas(64) int32_t hit[kLanes];    // nonzero: the lane is valid and hit something
+  alignas(64) uint32_t rgba[kLanes];  // the pixel's bytes in memory order (background on a miss)
+
+  // First half of the gathering, right after the trace: which lanes hit, their triangles' corners
+  // (loads that miss the cache: in a pass over the 16 lanes, so the CPU overlaps them), and a
+  // prefetch of the corners' normals, which first_pass() reads after shading the previous packet.
+  MESHBITS_INLINE void locate(const Shader& s, const RTCRayHit16& rh, const int* valid) {
+    if (s.single) {  // one mesh with triangles: no per-lane mesh, loops the compiler vectorises
+      const uint32_t* triangles = (*s.meshes)[0].src->triangles.data();
+      const float* vertex_normals = (*s.meshes)[0].normals.data();
+      const float* color = (*s.meshes)[0].src->color.data();
+      for (int l = 0; l < kLanes; ++l)
+        hit[l] = valid[l] != 0 && rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
+      uint32_t prim[kLanes];  // triangle 0 on a miss: harmless, in range
+      for (int l = 0; l < kLanes; ++l) prim[l] = hit[l] != 0 ? rh.hit.primID[l] : 0;
+      for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < kLanes; ++l) corner[k][l] = triangles[3 * size_t{prim[l]} + k];
+      for (int j = 0; j < 3; ++j)
+        for (int l = 0; l < kLanes; ++l) base[j][l] = hit[l] != 0 ? color[j] : 0.0f;
+      for (int l = 0; l < kLanes; ++l) normals[l] = vertex_normals;
+      prefetch_normals();
+      return;
+    }
+    static constexpr uint32_t kNoTriangle[3] = {0, 0, 0};
+    static constexpr float kNoNormal[3] = {0, 0, 0};
+    const uint32_t* tri[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      const uint32_t g = rh.hit.geomID[l];
+      hit[l] = valid[l] != 0 && g != RTC_INVALID_GEOMETRY_ID;
+      if (hit[l]) {
+        const Prepared& p = (*s.meshes)[g];
+        tri[l] = &p.src->triangles[3 * size_t{rh.hit.primID[l]}];
+        normals[l] = p.normals.data();
+        for (int j = 0; j < 3; ++j) base[j][l] = p.src->color[static_cast<size_t>(j)];
+      } else {
+        tri[l] = kNoTriangle;
+        normals[l] = kNoNormal;
+        base[0][l] = base[1][l] = base[2][l] = 0;
+      }
+    }
+    for (int k = 0; k < 3; ++k)
+      for (int l = 0; l < kLanes; ++l) corner[k][l] = tri[l][k];
+    prefetch_normals();
+  }
+
+  MESHBITS_INLINE void prefetch_normals() const {
+#if defined(__GNUC__) || defined(__clang__)
+    for (int k = 0; k < 3; ++k)
+      for (int l = 0; l < kLanes; ++l) __builtin_prefetch(normals[l] + 3 * size_t{corner[k][l]});
+#endif
+  }
+
+  // Second half (after locate()): the corner normals, and where the scene uses them, interior
+  // faces, AO, textures and wires.
+  MESHBITS_INLINE void gather(const Shader& s, const RTCRayHit16& rh) {
+    if (s.single) {
+      const float* vertex_normals = normals[0];
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j)
+          for (int l = 0; l < kLanes; ++l)
+            n[3 * k + j][l] = vertex_normals[3 * size_t{corner[k][l]} + static_cast<size_t>(j)];
+    } else {
+      for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < kLanes; ++l) {
+          const float* c = normals[l] + 3 * size_t{corner[k][l]};
+          for (int j = 0; j < 3; ++j) n[3 * k + j][l] = c[j];
+        }
+    }
+    if (s.plain) return;  // ao, flat and wire keep their neutral values (reset() below)
+    for (int l = 0; l < kLanes; ++l) {
+      if (!hit[l]) {
+        ao[l] = 1;
+        flat[l] = wire[l] = 0;
+        continue;
+      }
+      const Prepared& p = (*s.meshes)[rh.hit.geomID[l]];
+      const RenderMesh& m = *p.src;
+      const uint32_t prim = rh.hit.primID[l];
+      const uint32_t* tri = &m.triangles[3 * size_t{prim}];
+      const float hu = rh.hit.u[l], hv = rh.hit.v[l], hw = 1.0f - hu - hv;
+      const bool interior = !m.interior.empty() && m.interior[prim];
+      flat[l] = interior;
+      ao[l] = m.vertex_ao.empty() ? 1.0f
+                                  : std::clamp(hw * m.vertex_ao[tri[0]] + hu * m.vertex_ao[tri[1]] +
+                                                   hv * m.vertex_ao[tri[2]],
+                                               0.0f, 1.0f);
+      if (interior) {
+        for (int j = 0; j < 3; ++j) base[j][l] = m.interior_color[static_cast<size_t>(j)];
+      } else if (m.texture) {
+        float b[3];
+        Shader::texel(m, prim, tri, hu, hv, hw, b);
+        for (int j = 0; j < 3; ++j) base[j][l] = b[j];
+      }
+      wire[l] = s.wireframe && s.on_wire(p, tri, hu, hv, hw);
+    }
+  }
+
+  // The neutral AO, flat and wire values of a plain scene (once per packet buffer).
+  MESHBITS_INLINE void reset() {
+    for (int l = 0; l < kLanes; ++l) {
+      ao[l] = 1;
+      flat[l] = wire[l] = 0;
+    }
+  }
+
+  // Every lane's pixel into rgba: Shader::shade() then to_byte(), lane by lane. `rh` must have
+  // been zero-initialised before its first trace: the hit's u, v and Ng of a lane that missed
+  // are then stale or zero, never indeterminate (that lane's result is not used).
+  MESHBITS_INLINE void shade(const Shader& s, const RTCRayHit16& rh, uint32_t background) {
+    const float lx = s.light[0], ly = s.light[1], lz = s.light[2];
+    const float ambient = s.ambient, diffuse_part = 1.0f - s.ambient;
+    alignas(64) float out[3][kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      const float lu = rh.hit.u[l], lv = rh.hit.v[l], lw = 1.0f - lu - lv;
+      float nx = lw * n[0][l] + lu * n[3][l] + lv * n[6][l];
+      float ny = lw * n[1][l] + lu * n[4][l] + lv * n[7][l];
+      float nz = lw * n[2][l] + lu * n[5][l] + lv * n[8][l];
+      float len = std::sqrt(nx * nx + ny * ny + nz * nz);
+      const float gx = rh.hit.Ng_x[l], gy = rh.hit.Ng_y[l], gz = rh.hit.Ng_z[l];
+      const float glen = std::sqrt(gx * gx + gy * gy + gz * gz);
+      const bool use_ng = flat[l] != 0 || !(len > 1e-12f);
+      nx = use_ng ? gx : nx;
+      ny = use_ng ? gy : ny;
+      nz = use_ng ? gz : nz;
+      len = use_ng ? glen : len;
+      const float sl = len > 0 ? len : 1.0f;  // x / 1 is x: shade() divides only when len > 0
+      nx /= sl;
+      ny /= sl;
+      nz /= sl;
+      const bool back = nx * rh.ray.dir_x[l] + ny * rh.ray.dir_y[l] + nz * rh.ray.dir_z[l] > 0;
+      nx = back ? -nx : nx;
+      ny = back ? -ny : ny;
+      nz = back ? -nz : nz;
+      const float lambert = nx * lx + ny * ly + nz * lz;
+      const float diffuse = lambert > 0 ? lambert : 0.0f;  // std::max(0.0f, lambert)
+      const float shade = (ambient + diffuse_part * diffuse) * ao[l];
+      for (int j = 0; j < 3; ++j) out[j][l] = base[j][l] * shade;
+    }
+    // The wire colour, then to_byte() without branches (clamp to [0, 1], NaN to 0, round half
+    // up), in loops of their own: fused with the shading or with each other, GCC turns the selects
+    // into branches and vectorises nothing.
+    if (s.wireframe)
+      for (int j = 0; j < 3; ++j)
+        for (int l = 0; l < kLanes; ++l) out[j][l] = wire[l] != 0 ? s.wire_color[j] : out[j][l];
+    alignas(64) uint32_t byte[3][kLanes];
+    for (int j = 0; j < 3; ++j)
+      for (int l = 0; l < kLanes; ++l) {
+        const float x = out[j][l];
+        const float c0 = x > 0 ? x : 0.0f;
+        const float c = c0 < 1 ? c0 : 1.0f;
+        byte[j][l] = static_cast<uint32_t>(static_cast<int32_t>(c * 255.0f + 0.5f));
+      }
+    for (int l = 0; l < kLanes; ++l) {
+      const uint32_t px = std::endian::native == std::endian::little
+                              ? byte[0][l] | byte[1][l] << 8 | byte[2][l] << 16 | 0xFF000000u
+                              : byte[0][l] << 24 | byte[1][l] << 16 | byte[2][l] << 8 | 0xFFu;
+      rgba[l] = hit[l] != 0 ? px : background;
+    }
+  }
+};
+
+MESHBITS_PACKET_CLONES void locate_packet(PacketShading& ps, const Shader& s, const RTCRayHit16& rh,
+                                          const int* valid) {
+  ps.locate(s, rh, valid);
+}
+MESHBITS_PACKET_CLONES void shade_packet(PacketShading& ps, const Shader& s, const RTCRayHit16& rh,
+                                         uint32_t background) {
+  ps.gather(s, rh);
+  ps.shade(s, rh, background);
+}
 }  // namespace
 
 float linear_to_srgb(float l) {
@@ -567,6 +772,10 @@ Result<std::unique_ptr<Context>> build(std::span<const RenderMesh> meshes, const
     for (int j = 0; j < 3; ++j) s.light[j] = static_cast<float>(len > 0 ? l[j] / len : 0);
   }
   s.wireframe = o.wireframe;
+  s.plain = !o.wireframe;
+  for (const RenderMesh& m : meshes)
+    if (!m.interior.empty() || !m.vertex_ao.empty() || m.texture) s.plain = false;
+  s.single = meshes.size() == 1 && !meshes[0].triangles.empty();
   s.wire_half_width = o.wire_width / 2;
   std::memcpy(s.wire_color, o.wire_color.data(), sizeof s.wire_color);
   for (size_t j = 0; j < 3; ++j) {
@@ -598,16 +807,12 @@ void init_lane(RTCRayHit16& rh, int lane, const float org[3], const float dir[3]
 }
 
 // One ray per pixel centre into `img`; `hits` (when not null) gets each pixel's geometry and depth.
-void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) {
+// The first pass shaded hit by hit with Shader::shade() (detail::render_reference()).
+void first_pass_reference(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) {
   img.width = o.width;
   img.height = o.height;
-  // Every pixel is written below: an image of the right size is reused as it is (render_into()),
-  // which spares a frame loop the page faults of a fresh buffer (~20 ms at 1024 x 1024 here).
-  if (const size_t bytes = size_t{o.width} * o.height * 4; img.rgba.size() != bytes)
-    img.rgba.assign(bytes, 0);
+  img.rgba.assign(size_t{o.width} * o.height * 4, 0);
   const uint32_t tiles_x = (o.width + kTile - 1) / kTile, tiles_y = (o.height + kTile - 1) / kTile;
-  RTCScene traced = c.scene.get();
-  const Shader& shader = c.shader;
   auto trace_tile = [&](size_t tile) {
     const uint32_t x0 = static_cast<uint32_t>(tile % tiles_x) * kTile;
     const uint32_t y0 = static_cast<uint32_t>(tile / tiles_x) * kTile;
@@ -627,7 +832,7 @@ void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) 
           if (valid[lane]) camera_ray(c.cam, o.width, o.height, x, y, org, dir);
           init_lane(rh, lane, org, dir);
         }
-        rtcIntersect16(valid, traced, &ctx, &rh);
+        rtcIntersect16(valid, c.scene.get(), &ctx, &rh);
         for (int lane = 0; lane < 16; ++lane) {
           if (!valid[lane]) continue;
           const uint32_t x = bx + static_cast<uint32_t>(lane & 3);
@@ -641,11 +846,92 @@ void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) 
             continue;
           }
           float f[4];
-          shader.shade(h, f);
+          c.shader.shade(h, f);
           for (int j = 0; j < 4; ++j) out[j] = to_byte(f[j]);
         }
       }
     }
+  };
+  c.run([&] {
+    tbb::parallel_for(size_t{0}, size_t{tiles_x} * tiles_y, [&](size_t t) { trace_tile(t); });
+  });
+}
+
+void first_pass(Context& c, const RenderOptions& o, Image& img, PixelHit* hits) {
+  img.width = o.width;
+  img.height = o.height;
+  // Every pixel is written below: an image of the right size is reused as it is (render_into()),
+  // which spares a frame loop the page faults of a fresh buffer (~20 ms at 1024 x 1024 here).
+  if (const size_t bytes = size_t{o.width} * o.height * 4; img.rgba.size() != bytes)
+    img.rgba.assign(bytes, 0);
+  const uint32_t tiles_x = (o.width + kTile - 1) / kTile, tiles_y = (o.height + kTile - 1) / kTile;
+  RTCScene traced = c.scene.get();
+  const Shader& shader = c.shader;
+  // A traced packet waiting for its shading. Zero-initialised (the hit fields of lanes that miss
+  // are never left indeterminate: PacketShading::shade()).
+  struct Packet {
+    alignas(64) RTCRayHit16 rh{};
+    alignas(64) int valid[16]{};
+    uint32_t bx = 0, by = 0;
+    PacketShading ps;
+  };
+  uint32_t background;
+  std::memcpy(&background, o.background.data(), 4);
+  auto finish = [&](Packet& pk) {
+    PacketShading& ps = pk.ps;
+    shade_packet(ps, shader, pk.rh, background);
+    const bool full = pk.bx + 4 <= o.width && pk.by + 4 <= o.height;
+    for (uint32_t row = 0; row < 4; ++row) {
+      const uint32_t y = pk.by + row;
+      if (y >= o.height) break;
+      uint8_t* out = &img.rgba[4 * (size_t{y} * o.width + pk.bx)];
+      const uint32_t n = full ? 4 : std::min(4u, o.width - pk.bx);
+      std::memcpy(out, &ps.rgba[4 * row], 4 * size_t{n});
+    }
+    if (hits)
+      for (int lane = 0; lane < 16; ++lane) {
+        if (!pk.valid[lane]) continue;
+        const uint32_t x = pk.bx + static_cast<uint32_t>(lane & 3);
+        const uint32_t y = pk.by + static_cast<uint32_t>(lane >> 2);
+        hits[size_t{y} * o.width + x] =
+            ps.hit[lane] ? PixelHit{pk.rh.hit.geomID[lane], pk.rh.ray.tfar[lane]} : PixelHit{};
+      }
+  };
+  auto trace_tile = [&](size_t tile) {
+    const uint32_t x0 = static_cast<uint32_t>(tile % tiles_x) * kTile;
+    const uint32_t y0 = static_cast<uint32_t>(tile / tiles_x) * kTile;
+    const uint32_t x1 = std::min(o.width, x0 + kTile), y1 = std::min(o.height, y0 + kTile);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    // Software pipelined by one packet: packet k is traced and located (its triangles loaded, its
+    // normals prefetched) before packet k - 1 is shaded, so the shading finds its normals cached.
+    Packet packets[2];
+    packets[0].ps.reset();
+    packets[1].ps.reset();
+    Packet* waiting = nullptr;
+    int next = 0;
+    for (uint32_t by = y0; by < y1; by += 4) {
+      for (uint32_t bx = x0; bx < x1; bx += 4) {
+        Packet& pk = packets[next];
+        next ^= 1;
+        pk.bx = bx;
+        pk.by = by;
+        for (int lane = 0; lane < 16; ++lane) {
+          const uint32_t x = bx + static_cast<uint32_t>(lane & 3);
+          const uint32_t y = by + static_cast<uint32_t>(lane >> 2);
+          pk.valid[lane] = (x < x1 && y < y1) ? -1 : 0;
+          float org[3] = {0, 0, 0}, dir[3] = {0, 0, 1};
+          if (pk.valid[lane]) camera_ray(c.cam, o.width, o.height, x, y, org, dir);
+          init_lane(pk.rh, lane, org, dir);
+        }
+        rtcIntersect16(pk.valid, traced, &ctx, &pk.rh);
+        locate_packet(pk.ps, shader, pk.rh, pk.valid);
+        if (waiting) finish(*waiting);
+        waiting = &pk;
+      }
+    }
+    if (waiting) finish(*waiting);
   };
   const size_t tiles = size_t{tiles_x} * tiles_y;
   c.run([&] {
@@ -752,6 +1038,27 @@ double ms_since(std::chrono::steady_clock::time_point t) {
 }
 
 }  // namespace
+
+Result<Image> detail::render_reference(std::span<const RenderMesh> meshes, const RenderOptions& o) {
+  Result<std::unique_ptr<Context>> built = build(meshes, o);
+  if (!built) return built.error();
+  Context& c = **built;
+  Image img;
+  const bool aa = o.samples > 1;
+  std::vector<PixelHit> hits(aa ? size_t{o.width} * o.height : 0);
+  first_pass_reference(c, o, img, aa ? hits.data() : nullptr);
+  if (aa || !o.supersample.empty()) {
+    std::vector<uint8_t> mask;
+    if (aa) discontinuities(c, img, hits, mask);
+    if (!o.supersample.empty()) {
+      mask.resize(o.supersample.size(), 0);
+      for (size_t i = 0; i < mask.size(); ++i) mask[i] = mask[i] || o.supersample[i];
+    }
+    supersample(c, o, mask, img);
+  }
+  if (c.errors.code != RTC_ERROR_NONE) return embree_error(c.errors, "tracing rays");
+  return img;
+}
 
 Result<void> render_into(Image& img, std::span<const RenderMesh> meshes, const RenderOptions& o,
                          RenderTimings* timings) {

@@ -231,6 +231,97 @@ TEST(Render, WireframeLinesHaveTheirPixelWidth) {
   }
 }
 
+// The first pass shades 16 lanes at a time (vectorised loops, an AVX2 clone where the CPU has
+// it); detail::render_reference() shades hit by hit with the scalar shading of the supersampling
+// pass. The same bytes in every shading mode: one mesh, several meshes with their own colours and
+// offsets, AO (with values outside 0..1: the clamp), interior faces, a texture, wires, degenerate
+// vertex normals (a two-sided sheet: the normals cancel, the geometric normal is used), partial
+// packets (odd sizes), one sample per pixel and antialiased.
+TEST(Render, PacketShadingEqualsPerHitShading) {
+  const Mesh vase = data_mesh("vase.obj");
+  const Mesh ball = generate::ico_sphere(3);
+  std::vector<float> ao(vase.vertex_count());
+  for (size_t v = 0; v < ao.size(); ++v)
+    ao[v] = static_cast<float>(1.2 * std::sin(0.37 * static_cast<double>(v))) + 0.3f;
+  std::vector<uint8_t> interior(ball.triangle_count());
+  for (size_t t = 0; t < interior.size(); ++t) interior[t] = t % 3 == 0;
+  std::vector<float> uv(2 * ball.vertex_count());
+  for (size_t v = 0; v < ball.vertex_count(); ++v) {
+    uv[2 * v] = ball.positions[3 * v] * 1.7f;
+    uv[2 * v + 1] = ball.positions[3 * v + 1] * 2.3f + 0.2f;
+  }
+  Image tex;
+  tex.width = 5;
+  tex.height = 3;
+  for (uint32_t i = 0; i < 15; ++i)
+    for (uint32_t j = 0; j < 4; ++j) tex.rgba.push_back(static_cast<uint8_t>(37 * i + 91 * j));
+  // Two coincident triangles of opposite winding: every vertex normal sums to zero.
+  const std::vector<float> sheet_pos = {-1, -1, 0.2f, 1, -1, 0.2f, 0, 1, 0.2f};
+  const std::vector<uint32_t> sheet_tris = {0, 1, 2, 0, 2, 1};
+
+  auto mesh_of = [](const Mesh& m) {
+    RenderMesh r;
+    r.positions = m.positions;
+    r.triangles = m.triangles;
+    return r;
+  };
+  struct Case {
+    const char* name;
+    std::vector<RenderMesh> meshes;
+    bool wireframe = false;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"one mesh", {mesh_of(vase)}});
+  {
+    Case c{"two meshes", {mesh_of(vase), mesh_of(ball)}};
+    c.meshes[1].offset = {0.4f, 0.1f, 0.3f};
+    c.meshes[1].color = {0.2f, 0.5f, 0.9f};
+    cases.push_back(c);
+  }
+  {
+    Case c{"ao", {mesh_of(vase)}};
+    c.meshes[0].vertex_ao = ao;
+    cases.push_back(c);
+  }
+  {
+    Case c{"interior and texture", {mesh_of(ball), mesh_of(ball)}};
+    c.meshes[0].interior = interior;
+    c.meshes[1].offset = {0.9f, 0, 0};
+    c.meshes[1].uv = uv;
+    c.meshes[1].texture = &tex;
+    c.meshes[1].texture_factor = {0.9f, 1, 0.7f, 1};
+    cases.push_back(c);
+  }
+  cases.push_back({"wireframe", {mesh_of(vase)}, true});
+  {
+    Case c{"degenerate normals", {RenderMesh{}}};
+    c.meshes[0].positions = sheet_pos;
+    c.meshes[0].triangles = sheet_tris;
+    cases.push_back(c);
+  }
+  for (const Case& c : cases) {
+    for (const uint32_t samples : {1u, 3u}) {
+      SCOPED_TRACE(std::string(c.name) + ", samples " + std::to_string(samples));
+      RenderOptions o;
+      o.width = 203;  // partial tiles and packets
+      o.height = 150;
+      o.samples = samples;
+      o.wireframe = c.wireframe;
+      o.view = View{35, 20};
+      Result<Image> fast = render(c.meshes, o);
+      Result<Image> ref = detail::render_reference(c.meshes, o);
+      ASSERT_TRUE(fast.ok() && ref.ok());
+      size_t hit = 0, differ = 0;
+      for (size_t i = 0; i < fast->rgba.size(); i += 4) {
+        hit += std::memcmp(&fast->rgba[i], o.background.data(), 4) != 0;
+        differ += std::memcmp(&fast->rgba[i], &ref->rgba[i], 4) != 0;
+      }
+      EXPECT_EQ(differ, 0u);
+      EXPECT_GT(hit, fast->rgba.size() / 4 / 50);  // something was drawn
+    }
+  }
+}
+
 TEST(Render, ParseView) {
   EXPECT_EQ(parse_view("front")->azimuth_deg, 0);
   EXPECT_EQ(parse_view("side")->azimuth_deg, 90);

@@ -209,6 +209,14 @@ Result<void> render_into(Image& image, std::span<const RenderMesh> meshes,
 Result<void> render_into(Image& image, const Mesh& mesh, const RenderOptions& options = {},
                          std::span<const float> vertex_ao = {}, RenderTimings* timings = nullptr);
 
+namespace detail {
+// Test hook: render() with the first pass shaded hit by hit by the scalar reference (the shading
+// the supersampling pass uses), instead of 16 lanes at a time. Inputs, guarantees and errors as
+// render(); output: the same bytes (render_test checks it in every shading mode). Cost: render()'s
+// plus ~15 ns per pixel.
+Result<Image> render_reference(std::span<const RenderMesh> meshes, const RenderOptions& options);
+}  // namespace detail
+
 // The world-space box of the meshes as render() places them (empty box when there are none).
 Box scene_box(std::span<const RenderMesh> meshes);
 Box scene_box(const Mesh& mesh);

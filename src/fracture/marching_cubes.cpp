@@ -136,8 +136,9 @@ struct Builder {
 uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold) {
   assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
   if (grid.nx == 0 || grid.ny == 0 || grid.nz == 0) return 0;
-  const Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2,
-                  {},   {},  {}};
+  const Builder b{
+      grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, {},
+      {},   {}};
   uint64_t n = 0;
   // The loops of Builder::run() and cell_tet(): a tetrahedron with 1 or 3 corners inside gives one
   // triangle, with 2 inside two.
@@ -159,9 +160,12 @@ uint64_t marching_cubes_triangle_count(const ScalarGrid& grid, double threshold)
   return n;
 }
 
-SolidMesh marching_cubes_window(const ScalarGrid& grid, double threshold, const std::array<int64_t, 3>& first) {
+SolidMesh marching_cubes_window(const ScalarGrid& grid, double threshold,
+                                const std::array<int64_t, 3>& first) {
   assert(grid.values.size() == size_t{grid.nx} * grid.ny * grid.nz);
-  Builder b{grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, first, {}, {}};
+  Builder b{
+      grid, threshold, int64_t{grid.nx} + 2, int64_t{grid.ny} + 2, int64_t{grid.nz} + 2, first,
+      {},   {}};
   if (grid.nx == 0 || grid.ny == 0 || grid.nz == 0) return {};
   // The output's size, known in O(n) without allocating: no regrowth (copies, fresh pages).
   const uint64_t triangles = marching_cubes_triangle_count(grid, threshold);

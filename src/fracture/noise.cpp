@@ -163,8 +163,8 @@ float perlin3(float x, float y, float z) {
   const T n111 = glm::dot(g111, Pf1);
 
   const glm::vec3 fade_xyz = glm::detail::fade(Pf0);
-  const glm::vec4 n_z = glm::mix(glm::vec4(n000, n100, n010, n110),
-                                 glm::vec4(n001, n101, n011, n111), fade_xyz.z);
+  const glm::vec4 n_z =
+      glm::mix(glm::vec4(n000, n100, n010, n110), glm::vec4(n001, n101, n011, n111), fade_xyz.z);
   const glm::vec2 n_yz = glm::mix(glm::vec2(n_z.x, n_z.y), glm::vec2(n_z.z, n_z.w), fade_xyz.y);
   const T n_xyz = glm::mix(n_yz.x, n_yz.y, fade_xyz.x);
   return T(2.2) * n_xyz;

@@ -1,5 +1,6 @@
-// meshbits: noise validation detail shared by src/fracture/noise.cpp and src/fracture/recipe_json.cpp (which maps a
-// node index back to its JSON path), and the noise sources' fast paths. Not installed.
+// meshbits: noise validation detail shared by src/fracture/noise.cpp and
+// src/fracture/recipe_json.cpp (which maps a node index back to its JSON path), and the noise
+// sources' fast paths. Not installed.
 #pragma once
 
 #include <cstddef>

@@ -17,7 +17,8 @@ namespace meshbits {
 // volume_sample_range(vol, vol.region) keeps (the others are ignored). vol.field is not called.
 // The samples become the grid (no copy). The same result and errors as make_volume_cutter() when
 // they are the field's values; kInvalidArgument when there are not q^3 of them.
-Result<SolidMesh> make_volume_cutter_from_samples(const VolumeCutterParams& vol, std::vector<double> samples,
+Result<SolidMesh> make_volume_cutter_from_samples(const VolumeCutterParams& vol,
+                                                  std::vector<double> samples,
                                                   CutterCrop* crop = nullptr);
 
 // marching_cubes(grid, threshold) for a window of a larger grid: grid's sample (i, j, k) is the
@@ -26,6 +27,7 @@ Result<SolidMesh> make_volume_cutter_from_samples(const VolumeCutterParams& vol,
 // larger grid's, triangle for triangle and in the same order, when every sample of the larger
 // grid outside the window is outside (NaN or <= threshold) and the window has one layer of such
 // samples on each side that does not reach the larger grid's boundary.
-SolidMesh marching_cubes_window(const ScalarGrid& grid, double threshold, const std::array<int64_t, 3>& first);
+SolidMesh marching_cubes_window(const ScalarGrid& grid, double threshold,
+                                const std::array<int64_t, 3>& first);
 
 }  // namespace meshbits

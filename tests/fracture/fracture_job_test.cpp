@@ -307,7 +307,8 @@ namespace {
 TEST(CutterCrop, VolumeCropEqualsTheMaskedGridsSurface) {
   VolumeCutterParams v;
   v.field = [](double x, double y, double z) {
-    return 0.75 - std::sqrt(x * x + y * y + z * z) + 0.15 * std::sin(7 * x) * std::cos(6 * y - 2 * z);
+    return 0.75 - std::sqrt(x * x + y * y + z * z) +
+           0.15 * std::sin(7 * x) * std::cos(6 * y - 2 * z);
   };
   v.quality = 24;
   CutterCrop crop;
@@ -319,8 +320,8 @@ TEST(CutterCrop, VolumeCropEqualsTheMaskedGridsSurface) {
   grid.spacing = 2.0 / (v.quality - 1);
   const uint32_t q = v.quality;
   const std::vector<std::array<double, 6>> boxes = {
-      {-0.3, -0.2, -0.1, 0.2, 0.4, 0.3},    {0.5, 0.5, 0.5, 1.5, 1.5, 1.5},
-      {-1.2, -0.1, -0.9, -0.6, 0.1, 0.9},   {0.01, 0.02, 0.03, 0.02, 0.03, 0.04},
+      {-0.3, -0.2, -0.1, 0.2, 0.4, 0.3},      {0.5, 0.5, 0.5, 1.5, 1.5, 1.5},
+      {-1.2, -0.1, -0.9, -0.6, 0.1, 0.9},     {0.01, 0.02, 0.03, 0.02, 0.03, 0.04},
       {-0.95, -0.95, -0.95, 0.95, 0.9, 0.95}, {0.6, -0.8, -1.5, 0.9, 0.8, -0.7}};
   size_t nonempty = 0;
   for (const auto& b : boxes) {
@@ -341,8 +342,9 @@ TEST(CutterCrop, VolumeCropEqualsTheMaskedGridsSurface) {
       for (uint32_t j = 0; j < q; ++j)
         for (uint32_t i = 0; i < q; ++i) {
           double& s = grid.values[(size_t{k} * q + j) * q + i];
-          s = range.contains(i, j, k) ? v.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k)
-                                      : std::nan("");
+          s = range.contains(i, j, k)
+                  ? v.field(-1 + grid.spacing * i, -1 + grid.spacing * j, -1 + grid.spacing * k)
+                  : std::nan("");
           inside |= s > v.threshold;
         }
     const SolidMesh want = inside ? marching_cubes(grid, v.threshold) : SolidMesh{};

@@ -9,8 +9,8 @@
 
 #include <glm/gtc/noise.hpp>
 
-#include "meshbits/fracture/noise.hpp"
 #include "../../src/fracture/noise_internal.hpp"  // perlin3(), the fast path
+#include "meshbits/fracture/noise.hpp"
 
 namespace meshbits {
 namespace {

@@ -68,7 +68,8 @@ void split_self_intersections(
     hi.push_back(h);
   }
   std::vector<double> sorted = lo;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   sorted.end());
   const double split = sorted[n / 2];
   std::vector<Face> a, b, slab;
   double reach = split;

@@ -580,6 +580,7 @@ struct VolumeGrid {
   Vec3d position{};
   double scale = 1;
   double R[3][3] = {};
+  VolumeSampleRange built;  // the samples the cutter was built from (the others are NaN in grid)
 
   // Marching cubes, then the placement (p_mesh = position + scale * R * p). `g` is `grid` or its
   // window from sample `first` (marching_cubes_window()).
@@ -600,6 +601,13 @@ struct VolumeGrid {
     const VolumeSampleRange range = sample_range(R, position, scale, grid, box);
     if (range.empty) return SolidMesh{};
     if (range.all) return std::nullopt;
+    // A range holding every sample the cutter was built from masks nothing more: the crop would
+    // be the cutter itself (the same surface, oriented alike), so use it whole.
+    bool covers = !built.empty;
+    for (int a = 0; a < 3; ++a)
+      covers = covers && (built.all ? range.first[a] == 0 && range.last[a] + 1 == grid.nx
+                                    : range.first[a] <= built.first[a] && range.last[a] >= built.last[a]);
+    if (covers) return std::nullopt;
     const int64_t n = grid.nx;
     std::array<int64_t, 3> lo{}, size{};
     for (int a = 0; a < 3; ++a) {
@@ -678,6 +686,7 @@ Result<SolidMesh> volume_cutter(const VolumeCutterParams& vol, std::vector<doubl
   VolumeSampleRange range;
   range.all = true;
   if (!vol.region.empty()) range = sample_range(plan->R, plan->position, plan->scale, grid, vol.region);
+  plan->built = range;
   size_t inside = 0;
   for (uint32_t k = 0; k < q; ++k)
     for (uint32_t j = 0; j < q; ++j)

@@ -389,7 +389,11 @@ typedef struct mb_fragment_input {
  * FragmentAttributeTransfer, fracture/fragment_attributes.hpp): the same transfer as
  * mb_decode_fragments_with_surface(), applied to `fragment_count` fragments of the mesh cut by
  * the cutters of its fracture record `name` (mb_decode_cutters() of the same arrays and name:
- * their frames give the interior UVs and normals). No boolean runs, so this works in every build
+ * their frames give the interior UVs and normals). Each surface face (interior 0) must lie within
+ * one input triangle, as corefinement output does (CGAL, Cork); a library that merges coplanar
+ * triangles into larger faces (manifold-3d) gets clamped, wrong values on them: carry the
+ * surface's attributes through its own vertex properties there and use this for the cut faces,
+ * whose values depend only on position and cutter. No boolean runs, so this works in every build
  * (also without CGAL, and in the WebAssembly module). On success *out_fragments is a new handle:
  * fragment i is fragments[i] with its vertices split where the corners' attributes differ (read
  * positions and triangles from the handle, not from your arrays; triangles keep their order),

@@ -308,9 +308,11 @@ function solidOf(source, drawn, vertexOf) {
   const n = positions.length / 3;
   const normal = drawn.geometry.attributes.normal;
   const ao = drawn.geometry.attributes[AO_ATTRIBUTE];
-  // Properties per reservoir vertex: x y z nx ny nz ao (normal and ao of the drawn mesh's vertex
-  // where it has one; other primitives get their face normals later, ao 1).
-  const numProp = 7;
+  const uv = drawn.geometry.attributes.uv;
+  // Properties per reservoir vertex: x y z nx ny nz ao [u v] (normal, ao and uv of the drawn
+  // mesh's vertex where it has one; other primitives get their face normals later, ao 1, uv 0).
+  // manifold-3d interpolates them onto the vertices a cut makes on the mesh's faces.
+  const numProp = uv ? 9 : 7;
   const props = new Float32Array(n * numProp);
   const u32 = new Uint32Array(positions.buffer, positions.byteOffset, positions.length);
   for (let i = 0; i < n; ++i) {
@@ -328,6 +330,10 @@ function solidOf(source, drawn, vertexOf) {
         props[r * numProp + 5] = normal.getZ(i);
       }
       if (ao) props[r * numProp + 6] = ao.getX(i);
+      if (uv) {
+        props[r * numProp + 7] = uv.getX(i);
+        props[r * numProp + 8] = uv.getY(i);
+      }
     }
   // Weld: first vertex with the same (x, y, z) bits; only vertices used by a triangle.
   const first = new Map();
@@ -391,10 +397,13 @@ function isClosed(m) {
 // explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0).
 // Returns a THREE.Group (the mesh's transform copied) of one Mesh per fragment; each fragment's
 // geometry (non-indexed) has groups 0 = outside faces (normals and AO of the mesh interpolated),
-// 1 = cut faces (normals smooth within a cut surface, AO 1); fragment.userData = { volume,
+// 1 = cut faces (normals smooth within a cut surface, AO 1); when the mesh has a 'uv' attribute,
+// every fragment has one too: the mesh's UVs interpolated by manifold on outside faces (other
+// primitives of the file count as UV (0, 0)), and on cut faces the native interior mapping in
+// mesh units (p.fragmentAttributes(), docs/fragments.md); fragment.userData = { volume,
 // centroid, direction (unit vector from the mesh's centroid, for explode animations), closed,
 // triangles, outsideTriangles }. group.userData.meshbits = { record,
-// inputVolume, volumes, ms: { cutters, fracture, build } }.
+// inputVolume, volumes, ms: { cutters, fracture, build, uv (the UV transfer, inside build) } }.
 // Errors: throws MeshbitsError from the decode (no fracture record, a damaged one), and Error for
 // a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes).
 export function fractureMesh(mesh, options = {}) {
@@ -412,11 +421,13 @@ export function fractureMesh(mesh, options = {}) {
   let cutters;
   try {
     cutters = p.cutters(source.triangles, name);
-  } finally {
+  } catch (e) {
     p.free();
+    throw e;
   }
   const record = name !== undefined ? name : info.fractureRecords.includes('fracture') ? 'fracture' : info.fractureRecords[0];
   const msCutters = now() - t0;
+  let msUv = 0;
 
   t0 = now();
   const solid = solidOf(source, mesh, info.vertexOf);
@@ -430,12 +441,15 @@ export function fractureMesh(mesh, options = {}) {
   try {
     input = keep(new Manifold(new manifold.Mesh({ ...solid.mesh, runIndex: Uint32Array.of(0, solid.mesh.triVerts.length), runOriginalID: Uint32Array.of(meshID) })));
   } catch (e) {
+    p.free();
     throw new Error(`fractureMesh: manifold-3d refuses the mesh as a closed solid (${e && e.message ? e.message : e}; fill its holes first)`);
   }
   const cutterSolids = cutters.map((c, j) => {
     try {
       return keep(new Manifold(new manifold.Mesh({ numProp: 3, vertProperties: c.positions, triVerts: c.indices })));
     } catch (e) {
+      for (const m of owned) m.delete();
+      p.free();
       throw new Error(`fractureMesh: ${c.element} (cutter ${j}): not a closed solid for manifold-3d (${e && e.message ? e.message : e})`);
     }
   });
@@ -463,6 +477,9 @@ export function fractureMesh(mesh, options = {}) {
     return false;
   };
   const boxOfManifold = (m) => { const b = m.boundingBox(); return { min: [...b.min], max: [...b.max] }; };
+  // UVs: outside faces take the drawn mesh's 'uv' through manifold's vertex properties (solidOf);
+  // cut faces get the native interior mapping (p.fragmentAttributes(), docs/fragments.md).
+  const withUv = Boolean(mesh.geometry.attributes.uv);
 
   // fragments.cpp Fracturer::run / run_all, sequential.
   const out = [];
@@ -502,8 +519,32 @@ export function fractureMesh(mesh, options = {}) {
     const outsideMaterial = options.material || (Array.isArray(mesh.material) ? mesh.material[0] : mesh.material);
     const inner = interiorMaterial || new MeshStandardMaterial({ color: 0x9a8774, roughness: 0.95, metalness: 0, name: 'interior' });
     const volumes = [];
+    const meshes = out.map((piece) => piece.getMesh());
+    const fromMeshOf = meshes.map((m) => {
+      const fromMesh = new Uint8Array(m.triVerts.length / 3);
+      for (let r = 0; r < m.runOriginalID.length; ++r)
+        if (m.runOriginalID[r] === meshID) fromMesh.fill(1, m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
+      return fromMesh;
+    });
+    // With UVs: the native transfer gives the cut faces' corners their TEXCOORD_0 in mesh units (a
+    // function of the position and of the cutter; its outside-face values are not used: manifold
+    // merges coplanar triangles into faces that span several input triangles, which the transfer,
+    // made for corefinement output, does not interpolate across).
+    let transferred = null;
+    if (withUv) {
+      const t1 = now();
+      transferred = p.fragmentAttributes(source.triangles, { attributes: [] },
+        meshes.map((m, i) => {
+          const np = m.numProp, nv = m.vertProperties.length / np;
+          const xyz = new Float32Array(3 * nv);
+          for (let v = 0; v < nv; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = m.vertProperties[v * np + k];
+          const interior = fromMeshOf[i].map((x) => 1 - x);
+          return { positions: xyz, indices: Uint32Array.from(m.triVerts), interior };
+        }), name);
+      msUv = now() - t1;
+    }
     out.forEach((piece, i) => {
-      const m = piece.getMesh();
+      const m = meshes[i];
       const np = m.numProp;
       const nt = m.triVerts.length / 3;
       const xyz = new Float32Array((m.vertProperties.length / np) * 3);
@@ -511,9 +552,7 @@ export function fractureMesh(mesh, options = {}) {
       const { volume, centroid } = volumeAndCentroid(xyz, m.triVerts, origin);
       volumes.push(volume);
       // Outside faces are the runs whose original is the mesh; the rest came from cutters.
-      const fromMesh = new Uint8Array(nt);
-      for (let r = 0; r < m.runOriginalID.length; ++r)
-        if (m.runOriginalID[r] === meshID) fromMesh.fill(1, m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
+      const fromMesh = fromMeshOf[i];
       const order = [];
       for (let t = 0; t < nt; ++t) if (fromMesh[t]) order.push(t);
       const outsideCount = order.length;
@@ -555,6 +594,25 @@ export function fractureMesh(mesh, options = {}) {
       });
       const g = new BufferGeometry();
       g.setAttribute('position', new BufferAttribute(pos, 3));
+      if (transferred) {
+        const t = transferred[i];
+        const uvs = t.attributes.find((a) => a.name === 'TEXCOORD_0').values;
+        const uv = new Float32Array(nt * 6);
+        order.forEach((tri, slot) => {
+          for (let k = 0; k < 3; ++k) {
+            if (fromMesh[tri] && np >= 9) {  // manifold's interpolation of the mesh's uv
+              const base = m.triVerts[3 * tri + k] * np;
+              uv[6 * slot + 2 * k] = m.vertProperties[base + 7];
+              uv[6 * slot + 2 * k + 1] = m.vertProperties[base + 8];
+              continue;
+            }
+            const v = t.indices[3 * tri + k];  // the transfer keeps triangles and corners in order
+            uv[6 * slot + 2 * k] = uvs[2 * v];
+            uv[6 * slot + 2 * k + 1] = uvs[2 * v + 1];
+          }
+        });
+        g.setAttribute('uv', new BufferAttribute(uv, 2));
+      }
       g.setAttribute('normal', new BufferAttribute(nor, 3));
       g.setAttribute(AO_ATTRIBUTE, new BufferAttribute(occ, 1));
       g.addGroup(0, outsideCount * 3, 0);
@@ -573,11 +631,12 @@ export function fractureMesh(mesh, options = {}) {
       record,
       inputVolume: inputVolume.volume,
       volumes,
-      ms: { cutters: msCutters, fracture: msFracture, build: now() - t0 },
+      ms: { cutters: msCutters, fracture: msFracture, build: now() - t0, uv: msUv },
     };
     return group;
   } finally {
     for (const m of owned) m.delete();
+    p.free();
   }
 }
 

@@ -58,6 +58,16 @@ describe('fracture in the browser', () => {
       const positions = accessorFloats(glb, glb.json.meshes[0].primitives[0].attributes.POSITION);
       inputs[name] = { url: `/inputs-fracture/${name}.glb`, native, volume: volumeOf(positions, mesh.triangles) };
     }
+    { // A textured input: TEXCOORD_0 = (x, y) of each vertex (linear, so an outside face's
+      // interpolated UV at any point of it is that point's x, y).
+      const recipe = path.join(recipeDir, 'cube_crack_flat.json');
+      const mesh = readObj(path.resolve(recipeDir, JSON.parse(readFileSync(recipe, 'utf8')).mesh));
+      const texcoords = new Float32Array((mesh.positions.length / 3) * 2);
+      for (let v = 0; v < texcoords.length / 2; ++v) texcoords.set([mesh.positions[3 * v], mesh.positions[3 * v + 1]], 2 * v);
+      const plain = path.join(tmp.dir, 'textured_plain.glb'), encoded = path.join(tmp.dir, 'textured.glb');
+      writeGlb(plain, { ...mesh, texcoords });
+      meshbits('encode-fracture', plain, recipe, '-o', encoded, '-q');
+    }
     const session = await sessionReady;
     session.mount('/inputs-fracture/', tmp.dir);
     page = await openPage(session.browser, `${session.server.url}test/browser/harness.html`, errors);
@@ -115,6 +125,50 @@ describe('fracture in the browser', () => {
       return { fragments, ms, inputVolume: group.userData.meshbits.inputVolume, record: group.userData.meshbits.record, timing: group.userData.meshbits.ms };
     }, url);
   }
+
+  test('a textured mesh breaks into textured pieces: outside UVs interpolated, cut-face UVs in mesh units', { skip }, async () => {
+    const got = await page.evaluate(async (u) => {
+      const h = await window.harness;
+      const gltf = await h.loadGltf(u);
+      const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
+      const group = h.fractureMesh(found.meshes[0], { meshbits: h.meshbits, manifold: h.manifold });
+      let worstOutside = 0, sheetFaces = 0, worstSheet = 0, missing = 0, nonFinite = 0;
+      for (const f of group.children) {
+        const pos = f.geometry.getAttribute('position');
+        const uv = f.geometry.getAttribute('uv');
+        if (!uv) { ++missing; continue; }
+        const outside = f.geometry.groups[0].count;
+        for (let i = 0; i < uv.count; ++i) {
+          if (!Number.isFinite(uv.getX(i)) || !Number.isFinite(uv.getY(i))) ++nonFinite;
+          if (i < outside) worstOutside = Math.max(worstOutside, Math.abs(uv.getX(i) - pos.getX(i)), Math.abs(uv.getY(i) - pos.getY(i)));
+        }
+        // Cut faces of the crack near z = 0 (planes[0], normal ~ +-z): an isometry of its plane.
+        for (let c = outside; c < pos.count; c += 3) {
+          const P = [0, 1, 2].map((k) => [pos.getX(c + k), pos.getY(c + k), pos.getZ(c + k)]);
+          const e1 = P[1].map((x, d) => x - P[0][d]), e2 = P[2].map((x, d) => x - P[0][d]);
+          const n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+          const len = Math.hypot(...n);
+          if (!(len > 0) || Math.abs(n[2]) / len < 0.99) continue;
+          ++sheetFaces;
+          for (let k = 0; k < 3; ++k) {
+            const a = c + k, b = c + ((k + 1) % 3);
+            const space = Math.hypot(pos.getX(a) - pos.getX(b), pos.getY(a) - pos.getY(b), pos.getZ(a) - pos.getZ(b));
+            const flat = Math.hypot(uv.getX(a) - uv.getX(b), uv.getY(a) - uv.getY(b));
+            worstSheet = Math.max(worstSheet, Math.abs(space - flat));
+          }
+        }
+      }
+      return { fragments: group.children.length, worstOutside, sheetFaces, worstSheet, missing, nonFinite, ms: group.userData.meshbits.ms };
+    }, '/inputs-fracture/textured.glb');
+    assert.deepEqual(errors, []);
+    assert.equal(got.fragments, 4);
+    assert.equal(got.missing, 0, 'every fragment has a uv attribute');
+    assert.equal(got.nonFinite, 0);
+    assert.ok(got.worstOutside <= 1e-5, `outside UVs differ from (x, y) by up to ${got.worstOutside}`);
+    assert.ok(got.sheetFaces > 0, 'cut faces on the crack checked');
+    assert.ok(got.worstSheet <= 1e-5, `cut-face edges differ in UV and space by up to ${got.worstSheet}`);
+    assert.ok(got.ms.uv >= 0 && got.ms.uv <= got.ms.build);
+  });
 
   for (const file of recipes) {
     const name = path.basename(file, '.json');

@@ -68,7 +68,8 @@ const pad4 = (n) => (n + 3) & ~3;
 
 // A GLB with one mesh of one primitive: POSITION (float32) and NORMAL (smooth, area-weighted),
 // u32 indices, one node, a grey PBR material. The positions are stored exactly as given.
-export function writeGlb(file, { positions, triangles }) {
+// texcoords (optional): Float32Array of 2 per vertex, stored as TEXCOORD_0 after the indices.
+export function writeGlb(file, { positions, triangles, texcoords }) {
   const n = positions.length / 3;
   const normals = new Float32Array(n * 3);
   for (let t = 0; t < triangles.length; t += 3) {
@@ -88,7 +89,9 @@ export function writeGlb(file, { positions, triangles }) {
       min[k] = Math.min(min[k], positions[3 * v + k]);
       max[k] = Math.max(max[k], positions[3 * v + k]);
     }
-  const bin = Buffer.alloc(n * 24 + pad4(triangles.length * 4));
+  const uvAt = n * 24 + pad4(triangles.length * 4);
+  const bin = Buffer.alloc(uvAt + (texcoords ? n * 8 : 0));
+  if (texcoords) Buffer.from(texcoords.buffer, texcoords.byteOffset, n * 8).copy(bin, uvAt);
   Buffer.from(positions.buffer, positions.byteOffset, n * 12).copy(bin, 0);
   Buffer.from(normals.buffer).copy(bin, n * 12);
   Buffer.from(Uint32Array.from(triangles).buffer).copy(bin, n * 24);
@@ -111,6 +114,11 @@ export function writeGlb(file, { positions, triangles }) {
       { bufferView: 2, componentType: 5125, count: triangles.length, type: 'SCALAR' },
     ],
   };
+  if (texcoords) {
+    json.bufferViews.push({ buffer: 0, byteOffset: uvAt, byteLength: n * 8, target: 34962 });
+    json.accessors.push({ bufferView: 3, componentType: 5126, count: n, type: 'VEC2' });
+    json.meshes[0].primitives[0].attributes.TEXCOORD_0 = 3;
+  }
   let text = JSON.stringify(json);
   text += ' '.repeat(pad4(text.length) - text.length);
   const header = Buffer.alloc(12);

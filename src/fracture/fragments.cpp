@@ -189,6 +189,21 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
       return Error{Status::kInvalidArgument,
                    name + ": lies outside the mesh's bounding box, so it would cut nothing (move it or remove it)"};
   }
+  // The finishing test's sources (docs/fragments.md, "Which faces the finishing test checks"): a
+  // fragment face that is exactly a triangle of the mesh or of cutter j (as a point set) is not
+  // tested against the other faces of the same solid, since that solid does not intersect itself
+  // (the mesh is checked, the cutters checked or built so). Every other pair is: faces that cuts or
+  // repairs made, and pairs of faces of two different solids (an unrefined mesh face and an
+  // unrefined face of cutter j crossed, CGAL would have refined both when cutter j split their
+  // piece; but a repair may remake a refined face, so this is tested rather than assumed). Crops
+  // keep the cutter's triangles bit for bit over the piece, so they are found in the full cutter.
+  std::optional<SourceTriangles> sources;
+  if (options.repair_self_intersections) {
+    std::vector<const SolidMesh*> solids{&mesh};
+    for (const SolidMesh& c : cutters) solids.push_back(&c);
+    sources.emplace(std::move(solids));
+    f.repair.sources = &*sources;
+  }
   std::vector<SolidMesh> out;
   Result<void> r;
   auto go = [&] { r = f.run(mesh, 0, out); };

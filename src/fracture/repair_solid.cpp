@@ -7,13 +7,15 @@
 // out so that they pierce a neighbour. Merging the ends of such an edge (the snap step of snap
 // rounding, restricted to vertices the cut created) removes the sliver and cannot move any input
 // vertex.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
-#include <algorithm>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
+#include "meshbits/core/bit_cast.hpp"
 #include "meshbits/fracture/boolean.hpp"
 
 namespace meshbits {
@@ -374,6 +376,110 @@ Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, const Bool
   return clean(solid, engine, false, what, options);
 }
 
+namespace {
+
+using Position = std::array<uint64_t, 3>;  // a position's bits (positions compare bit for bit)
+Position bits_of(const Vec3d& p) {
+  return {meshbits::bit_cast<uint64_t>(p[0]), meshbits::bit_cast<uint64_t>(p[1]),
+          meshbits::bit_cast<uint64_t>(p[2])};
+}
+// The three positions sorted (a key independent of the vertex order and orientation) and its
+// hash (never 0: 0 marks an empty slot).
+std::array<Position, 3> sorted_key(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  std::array<Position, 3> k{bits_of(a), bits_of(b), bits_of(c)};
+  std::sort(k.begin(), k.end());
+  return k;
+}
+uint64_t hash_key(const std::array<Position, 3>& k) {
+  uint64_t h = 0x243F6A8885A308D3ull;
+  for (const Position& p : k)
+    for (uint64_t w : p) {
+      h ^= w;
+      h *= 0x9E3779B97F4A7C15ull;
+      h ^= h >> 29;
+    }
+  return h == 0 ? 1 : h;
+}
+
+}  // namespace
+
+SourceTriangles::SourceTriangles(std::vector<const SolidMesh*> sources)
+    : sources_(std::move(sources)) {
+  size_t total = 0;
+  for (const SolidMesh* s : sources_)
+    if (s) total += s->triangle_count();
+  size_t size = 16;
+  while (size < 2 * total) size *= 2;
+  table_.assign(size, Entry{});
+  const size_t mask = size - 1;
+  for (uint32_t src = 0; src < sources_.size(); ++src) {
+    const SolidMesh* s = sources_[src];
+    if (!s) continue;
+    for (uint32_t t = 0; t < s->triangle_count(); ++t) {
+      const uint32_t* v = &s->triangles[3 * size_t{t}];
+      const auto key = sorted_key(s->vertex(v[0]), s->vertex(v[1]), s->vertex(v[2]));
+      const uint64_t h = hash_key(key);
+      size_t i = h & mask;
+      while (table_[i].hash != 0) i = (i + 1) & mask;  // duplicates kept: find() takes the first
+      table_[i] = Entry{h, src, t};
+    }
+  }
+}
+
+uint32_t SourceTriangles::find(const Vec3d& a, const Vec3d& b, const Vec3d& c) const {
+  if (table_.empty()) return kNone;
+  const auto key = sorted_key(a, b, c);
+  const uint64_t h = hash_key(key);
+  const size_t mask = table_.size() - 1;
+  uint32_t best = kNone;
+  for (size_t i = h & mask; table_[i].hash != 0; i = (i + 1) & mask) {
+    const Entry& e = table_[i];
+    if (e.hash != h || e.source >= best) continue;
+    const SolidMesh& s = *sources_[e.source];
+    const uint32_t* v = &s.triangles[3 * size_t{e.triangle}];
+    if (sorted_key(s.vertex(v[0]), s.vertex(v[1]), s.vertex(v[2])) == key) best = e.source;
+  }
+  return best;
+}
+
+std::vector<uint32_t> SourceTriangles::groups(const SolidMesh& solid) const {
+  const size_t nv = solid.vertex_count(), nt = solid.triangle_count();
+  std::vector<uint32_t> group(nt, 0);
+  if (table_.empty()) return group;
+  // Vertices sharing a position: their faces stay group 0 (a source has one vertex per position,
+  // so two faces meeting at such a point do not meet as their source triangles do). Canonical
+  // solids (fracture()'s) have their vertices sorted already.
+  std::vector<uint32_t> order(nv);
+  for (uint32_t v = 0; v < nv; ++v) order[v] = v;
+  // (Compared as numbers: -0 and +0 count as one position, which only adds tests.)
+  auto less = [&](uint32_t a, uint32_t b) { return solid.vertex(a) < solid.vertex(b); };
+  if (!std::is_sorted(order.begin(), order.end(), less))
+    std::stable_sort(order.begin(), order.end(), less);
+  std::vector<uint8_t> shared(nv, 0);
+  for (size_t i = 1; i < nv; ++i)
+    if (solid.vertex(order[i]) == solid.vertex(order[i - 1]))
+      shared[order[i]] = shared[order[i - 1]] = 1;
+  // Faces that are source triangles; a vertex triple used twice (two faces on one triangle) is
+  // group 0 on both.
+  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> found;
+  for (uint32_t t = 0; t < nt; ++t) {
+    const uint32_t* v = &solid.triangles[3 * size_t{t}];
+    if (v[0] >= nv || v[1] >= nv || v[2] >= nv || shared[v[0]] || shared[v[1]] || shared[v[2]])
+      continue;
+    const uint32_t src = find(solid.vertex(v[0]), solid.vertex(v[1]), solid.vertex(v[2]));
+    if (src == kNone) continue;
+    group[t] = src + 1;
+    std::array<uint32_t, 3> k{v[0], v[1], v[2]};
+    std::sort(k.begin(), k.end());
+    found.emplace_back(k, t);
+  }
+  std::sort(found.begin(), found.end());
+  for (size_t i = 1; i < found.size(); ++i)
+    if (found[i].first == found[i - 1].first)
+      group[found[i].second] = group[found[i - 1].second] = 0;
+  return group;
+}
+
 Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, const BooleanEngine& engine,
                                             std::string_view what, const RepairOptions& options,
                                             size_t* repaired) {
@@ -382,7 +488,13 @@ Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, const Boolea
   if (s.interior.empty()) s.interior.assign(s.triangle_count(), 0);
   size_t collapsed = 0;
   for (int round = 0;; ++round) {
-    auto pairs = engine.find_self_intersections(s, options.fixed);
+    // With the sources, every pair is tested except two faces that are (as point sets) two
+    // triangles of one source, which that source's own freedom from self-intersections covers
+    // (SourceTriangles::groups()); it does not matter how such a face came to be (untouched, or
+    // remade by a repair), and every other face a repair below makes is group 0.
+    auto pairs = options.sources
+                     ? engine.find_self_intersections_grouped(s, options.sources->groups(s))
+                     : engine.find_self_intersections(s, options.fixed);
     if (!pairs) return Error{pairs.status(), std::string(what).append(": ").append(pairs.error().message)};
     if (pairs->empty()) break;
     size_t done = 0;

@@ -507,9 +507,10 @@ TEST(RecipeFragments, CrossingDisplacedCracksAreFreeOfSelfIntersectionsOnlyWithS
       ASSERT_TRUE(pairs.ok());
       intersecting += !pairs->empty();
     }
-    if (std::string(name) == "cube_crack_noise") {
-      EXPECT_GT(intersecting, 0u) << "the case no longer needs snapping";
-    }
+    // Before the plane builder rounded its slabs to float32, cube_crack_noise left some without
+    // snapping; with float32 cutters the cut points on its axis-aligned faces are exact and it
+    // leaves none. RandomCrackRecipesGiveIntersectionFreeSealedFragments still needs snapping.
+    std::printf("  %s: %zu fragments intersect themselves without snapping\n", name, intersecting);
   }
 }
 
@@ -586,6 +587,77 @@ TEST(RecipeFragments, RandomCrackRecipesGiveIntersectionFreeSealedFragments) {
 #ifndef MESHBITS_SANITIZE
   EXPECT_GT(unsnapped_intersecting, 0u) << "the recipes no longer exercise snapping";
 #endif
+}
+
+TEST(RecipeFragments, LocalizedSelfIntersectionTestAgreesWithTheFullOne) {
+  // The finishing test skips pairs of faces that are both exactly triangles of one source (the
+  // mesh or one cutter): on the example recipes, cut without snapping or repair so that some
+  // fragments do intersect themselves, it must find exactly the pairs of the full test.
+  size_t pieces = 0, intersecting = 0, skipped = 0;
+  for (const fs::path& path : testing::example_recipes()) {
+    const std::string name = path.stem().string();
+    if (name == "rock_volume" || name == "bulb_8_fragments")
+      continue;  // the slowest; same code paths
+    SCOPED_TRACE(name);
+    auto recipe = read_recipe_json(path.string());
+    ASSERT_TRUE(recipe.ok()) << recipe.error().message;
+    auto file = MeshFile::load(testing::recipe_mesh(path, *recipe));
+    ASSERT_TRUE(file.ok()) << file.error().message;
+    const SolidMesh mesh = solid_from_mesh(file->mesh());
+    auto cutters = make_recipe_cutters(*recipe, mesh);
+    ASSERT_TRUE(cutters.ok()) << cutters.error().message;
+    FractureOptions raw;
+    raw.snap_length = -1;
+    raw.repair_self_intersections = false;
+    raw.crops = cutters->crops;
+    auto fragments = fracture_with_recipe_cutters(mesh, *cutters, cgal, raw);
+    ASSERT_TRUE(fragments.ok()) << fragments.error().message;
+    std::vector<const SolidMesh*> solids{&mesh};
+    for (const SolidMesh& c : cutters->solids) solids.push_back(&c);
+    const SourceTriangles sources(solids);
+    for (const SolidMesh& f : *fragments) {
+      const std::vector<uint32_t> groups = sources.groups(f);
+      auto full = cgal.find_self_intersections(f);
+      auto local = cgal.find_self_intersections_grouped(f, groups);
+      ASSERT_TRUE(full.ok() && local.ok());
+      EXPECT_EQ(*local, *full);
+      ++pieces;
+      intersecting += !full->empty();
+      for (uint32_t g : groups) skipped += g != 0;
+    }
+  }
+  // Random crack recipes on a 16x16 cube, which do leave self-intersections without snapping.
+  const SolidMesh cube = solid_from_mesh(gen::cube(16));
+  for (uint32_t seed = 0; seed < 12; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Recipe recipe = parse_ok(random_crack_recipe(seed));
+    auto cutters = make_recipe_cutters(recipe, cube);
+    ASSERT_TRUE(cutters.ok()) << cutters.error().message;
+    FractureOptions raw;
+    raw.snap_length = -1;
+    raw.repair_self_intersections = false;
+    raw.crops = cutters->crops;
+    auto fragments = fracture_with_recipe_cutters(cube, *cutters, cgal, raw);
+    ASSERT_TRUE(fragments.ok()) << fragments.error().message;
+    std::vector<const SolidMesh*> solids{&cube};
+    for (const SolidMesh& c : cutters->solids) solids.push_back(&c);
+    const SourceTriangles sources(solids);
+    for (const SolidMesh& f : *fragments) {
+      const std::vector<uint32_t> groups = sources.groups(f);
+      auto full = cgal.find_self_intersections(f);
+      auto local = cgal.find_self_intersections_grouped(f, groups);
+      ASSERT_TRUE(full.ok() && local.ok());
+      EXPECT_EQ(*local, *full);
+      ++pieces;
+      intersecting += !full->empty();
+      for (uint32_t g : groups) skipped += g != 0;
+    }
+  }
+  std::printf(
+      "  %zu fragments, %zu intersect themselves unrepaired; %zu faces are source triangles\n",
+      pieces, intersecting, skipped);
+  EXPECT_GT(skipped, 0u) << "no face was skipped: the localized test is not exercised";
+  EXPECT_GT(intersecting, 0u) << "no fragment intersects itself: the comparison is not exercised";
 }
 
 TEST(RecipeFragments, OpenMeshIsRefusedWithAClearMessage) {

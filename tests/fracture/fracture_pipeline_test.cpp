@@ -203,8 +203,10 @@ TEST(PlaneTestEngine, SplitsACubeExactlyAlongAFlatSlab) {
   const SolidMesh c = cube();
   auto parts = kPlanes.split(c, slab(0, 0.1, bounds(c)));
   ASSERT_TRUE(parts.ok()) << parts.error().message;
-  EXPECT_DOUBLE_EQ(signed_volume(parts->inside, {0, 0, 0}), 1.1 * 4);   // x <= 0.1
-  EXPECT_DOUBLE_EQ(signed_volume(parts->outside, {0, 0, 0}), 0.9 * 4);  // x >= 0.1
+  // The slab's sheet lies at x = 0.1f: the plane builder rounds its vertices to float32.
+  const double x = double{0.1f};
+  EXPECT_DOUBLE_EQ(signed_volume(parts->inside, {0, 0, 0}), (1 + x) * 4);   // x <= 0.1f
+  EXPECT_DOUBLE_EQ(signed_volume(parts->outside, {0, 0, 0}), (1 - x) * 4);  // x >= 0.1f
   EXPECT_TRUE(check_solid(parts->inside, kPlanes, "inside").ok());
   EXPECT_TRUE(check_solid(parts->outside, kPlanes, "outside").ok());
 }

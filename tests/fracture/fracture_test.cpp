@@ -56,7 +56,8 @@ SolidMesh sphere_solid(uint32_t segments = kSphereSegments, uint32_t stacks = kS
 }
 
 SolidMesh plane_cutter(const Box3& box, Vec3d point, Vec3d normal, uint32_t quality,
-                       std::function<double(double, double)> displacement = {}) {
+                       std::function<double(double, double)> displacement = {},
+                       bool round_to_float = true) {
   // A square of side 4x the box diagonal centred at `point`, facing `normal`.
   const double len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   for (double& c : normal) c /= len;
@@ -73,6 +74,7 @@ SolidMesh plane_cutter(const Box3& box, Vec3d point, Vec3d normal, uint32_t qual
     for (int a = 0; a < 3; ++a) p.corners[k][a] = point[a] + h * (su[k] * u[a] + sv[k] * v[a]);
   p.quality = quality;
   p.displacement = std::move(displacement);
+  p.round_to_float = round_to_float;
   auto r = make_plane_cutter(p, box);
   EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
   return r.ok() ? std::move(r).value() : SolidMesh{};
@@ -314,7 +316,9 @@ TEST(Cutters, DisplacedPlaneFollowsDisplacementAlongNormal) {
   ASSERT_TRUE(r.ok());
   // Sheet vertex (i, j) = j * 17 + i.
   const Vec3d corner = r->vertex(16 * 17 + 16);  // u = v = 1
-  EXPECT_DOUBLE_EQ(corner[2], 0.1);
+  EXPECT_EQ(corner[2],
+            double{0.1f});  // the builder rounds its vertices to float32 (proved safe here)
+  for (double c : r->positions) EXPECT_EQ(c, double{static_cast<float>(c)});
   auto ok = check_solid(*r, cgal, "displaced slab");
   EXPECT_TRUE(ok.ok()) << ok.error().message;
 }
@@ -332,7 +336,9 @@ TEST(Cutters, CylindersAndConesAreClosedSolids) {
   EXPECT_TRUE(ok.ok()) << ok.error().message;
   const double length = std::sqrt(16 + 0.04);
   const double polygon = 0.5 * 32 * 0.09 * std::sin(2 * std::numbers::pi / 32);  // inscribed 32-gon
-  EXPECT_NEAR(signed_volume(*r), polygon * length, 1e-9);
+  // Vertices rounded to float32 (half an ulp, ~1e-8 here): the volume moves by ~1e-8.
+  EXPECT_NEAR(signed_volume(*r), polygon * length, 1e-7);
+  for (double x : r->positions) EXPECT_EQ(x, double{static_cast<float>(x)});
   c.radius1 = 0;  // a cone
   c.displacement = [](double angle, double t) { return 0.02 * std::sin(3 * angle) * (1 - t); };
   auto cone = make_cylinder_cutter(c);
@@ -442,11 +448,14 @@ TEST(RoundToFloat, RemovesZeroAreaTrianglesWithoutMovingVertices) {
   // Cube cut at z = 0.1 (not a float): in double, cut points on a face are off the cut line by an
   // ulp, so the retriangulation has slivers that collapse when rounded. Without snapping (which
   // would already merge them after the cut), the flips and zero-length collapses do it.
+  // A double slab (round_to_float = false): a float32 one lies at z = 0.1f exactly, and its cut
+  // points are exact.
   const SolidMesh cube = solid_from_mesh(gen::cube(4));
   FractureOptions options;
   options.round_to_float = false;
   options.snap_length = -1;
-  const auto frags = fracture_ok(cube, {plane_cutter(bounds(cube), {0, 0, 0.1}, {0, 0, 1}, 16)}, options);
+  const auto frags = fracture_ok(
+      cube, {plane_cutter(bounds(cube), {0, 0, 0.1}, {0, 0, 1}, 16, {}, false)}, options);
   ASSERT_EQ(frags.size(), 2u);
   size_t collapsed_before = 0;
   for (const SolidMesh& f : frags) {
@@ -541,6 +550,88 @@ TEST(SelfIntersections, FullAndLocalTestsFindTheSamePairs) {
   EXPECT_EQ(*full, *local);
   for (auto [a, b] : *full) EXPECT_LT(a, b);
   EXPECT_FALSE(check_solid(bad, cgal, "pierced cube").ok());
+}
+
+TEST(SelfIntersections, SourceGroupsCatchAFaceMadeOfFixedVerticesThatIsNoSourceTriangle) {
+  // Two sources: a cube, and a small tetrahedron (a "cutter") below it with its tip at
+  // (0, 0, -1.5). The piece: the cube with its top centre pulled down through the bottom to that
+  // tip. Every vertex of the piece is a source position, so the old criterion (faces with a
+  // vertex outside `fixed`) tests nothing; but the faces around the pulled vertex are no source
+  // triangles (a repair can make such faces) and pierce the bottom.
+  const SolidMesh cube = solid_from_mesh(gen::cube(4));
+  SolidMesh tetra;
+  tetra.positions = {0, 0, -1.5, 1, 0, -2, 0, 1, -2, 0, 0, -2.5};
+  tetra.triangles = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  if (signed_volume(tetra) < 0)
+    for (size_t t = 0; t < 4; ++t)
+      std::swap(tetra.triangles[3 * t + 1], tetra.triangles[3 * t + 2]);
+  ASSERT_TRUE(check_solid(tetra, cgal, "tetrahedron").ok());
+  SolidMesh piece = cube;
+  for (size_t v = 0; v < cube.vertex_count(); ++v)
+    if (cube.vertex(v) == Vec3d{0, 0, 1}) piece.positions[3 * v + 2] = -1.5;
+  PositionSet fixed(cube);
+  fixed.insert(tetra.vertex(0));
+  for (size_t v = 0; v < piece.vertex_count(); ++v) ASSERT_TRUE(fixed.contains(piece.vertex(v)));
+  auto full = cgal.find_self_intersections(piece);
+  ASSERT_TRUE(full.ok());
+  ASSERT_FALSE(full->empty());
+  auto old = cgal.find_self_intersections(piece, &fixed);
+  ASSERT_TRUE(old.ok());
+  EXPECT_TRUE(old->empty()) << "the fixed-vertex criterion is expected to miss this case";
+  const SourceTriangles sources({&cube, &tetra});
+  const std::vector<uint32_t> groups = sources.groups(piece);
+  size_t untouched = 0;
+  for (size_t t = 0; t < piece.triangle_count(); ++t) {
+    const uint32_t* v = &piece.triangles[3 * t];
+    const bool pulled = piece.vertex(v[0])[2] == -1.5 || piece.vertex(v[1])[2] == -1.5 ||
+                        piece.vertex(v[2])[2] == -1.5;
+    EXPECT_EQ(groups[t], pulled ? 0u : 1u)
+        << "triangle " << t;  // the others are the cube's (source 0)
+    untouched += groups[t] == 1;
+  }
+  EXPECT_GT(untouched, piece.triangle_count() / 2);
+  auto grouped = cgal.find_self_intersections_grouped(piece, groups);
+  ASSERT_TRUE(grouped.ok()) << grouped.error().message;
+  EXPECT_EQ(*grouped, *full);
+  // The default implementation (every pair) agrees, and a group count mismatch is refused.
+  EXPECT_EQ(*cgal.BooleanEngine::find_self_intersections_grouped(piece, groups), *full);
+  EXPECT_EQ(cgal.find_self_intersections_grouped(piece, std::vector<uint32_t>(3)).status(),
+            Status::kInvalidArgument);
+  // The repair sees it with the sources (and cannot remove it: an error, not a silent pass);
+  // with only the fixed positions it would pass the piece through unchanged.
+  RepairOptions o;
+  o.fixed = &fixed;
+  o.max_repair_length = 1e-6;
+  auto unchanged = repair_self_intersections(piece, cgal, "pierced cube", o);
+  ASSERT_TRUE(unchanged.ok());
+  EXPECT_EQ(unchanged->triangles, piece.triangles);
+  o.sources = &sources;
+  auto refused = repair_self_intersections(piece, cgal, "pierced cube", o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status(), Status::kUnsupported);
+}
+
+TEST(SelfIntersections, SourceGroupsNeedUniquePositionsAndUniqueTriangles) {
+  const SolidMesh cube = solid_from_mesh(gen::cube(2));
+  const SourceTriangles sources({&cube});
+  for (uint32_t g : sources.groups(cube)) EXPECT_EQ(g, 1u);
+  EXPECT_EQ(sources.find(cube.vertex(cube.triangles[2]), cube.vertex(cube.triangles[0]),
+                         cube.vertex(cube.triangles[1])),
+            0u);  // any vertex order
+  EXPECT_EQ(sources.find({9, 9, 9}, {8, 8, 8}, {7, 7, 7}), SourceTriangles::kNone);
+  // Two copies of the cube side by side in one solid, sharing positions: nothing is a source
+  // triangle any more (faces meeting at a shared position but not a shared vertex intersect).
+  SolidMesh twice = cube;
+  const uint32_t nv = static_cast<uint32_t>(cube.vertex_count());
+  twice.positions.insert(twice.positions.end(), cube.positions.begin(), cube.positions.end());
+  for (uint32_t v : cube.triangles) twice.triangles.push_back(v + nv);
+  twice.interior.clear();
+  for (uint32_t g : sources.groups(twice)) EXPECT_EQ(g, 0u);
+  auto full = cgal.find_self_intersections(twice),
+       grouped = cgal.find_self_intersections_grouped(twice, sources.groups(twice));
+  ASSERT_TRUE(full.ok() && grouped.ok());
+  EXPECT_FALSE(full->empty());
+  EXPECT_EQ(*grouped, *full);
 }
 
 TEST(RoundToFloat, SnapsEdgesShorterThanTheSnapLengthAndNeverMovesFixedVertices) {

@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -71,8 +72,27 @@ class BooleanEngine {
   // self-intersection-free mesh by a self-intersection-free cutter, only those can intersect);
   // testing every pair is also correct. Errors: kInvalidMesh for a solid the engine cannot
   // represent (non-manifold).
+  //
+  // Beware: the `fixed` criterion misses a face that a repair made from three fixed vertices (an
+  // edge collapse into a fixed vertex, a flip) and that is not a face of the input; fracture() uses
+  // find_self_intersections_grouped() with SourceTriangles instead.
   virtual Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(
       const SolidMesh& solid, const PositionSet* fixed = nullptr) const = 0;
+
+  // The pairs of find_self_intersections(solid), except that an engine may skip the pairs of two
+  // triangles with the same nonzero group (the caller knows them not to intersect: e.g. both are
+  // exactly triangles of one intersection-free source solid, SourceTriangles::groups()). `group`
+  // has one entry per triangle; 0: tested against every triangle. Every pair that involves a
+  // group-0 triangle, or two different groups, is tested. The default tests every pair (correct
+  // for any engine). Errors: as find_self_intersections(); kInvalidArgument when group.size() is
+  // not the triangle count.
+  virtual Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections_grouped(
+      const SolidMesh& solid, std::span<const uint32_t> group) const {
+    if (group.size() != solid.triangle_count())
+      return Error{Status::kInvalidArgument,
+                   "find_self_intersections_grouped: one group per triangle is needed"};
+    return find_self_intersections(solid);
+  }
 
   // Exact: are the three points collinear (zero area, including coincident points)?
   virtual bool is_degenerate_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c) const = 0;
@@ -93,6 +113,40 @@ Result<void> check_solid(const SolidMesh& solid, const BooleanEngine& engine,
 // cutter builders of cutter.hpp).
 Result<void> check_closed(const SolidMesh& solid, std::string_view what = "mesh");
 
+// The triangles of the solids a fracture starts from (the input mesh and its cutters), looked up
+// by their three exact vertex positions (bit for bit, in any order and orientation), with the
+// number of the solid each came from. Used to tell which faces of a cut piece are still exactly a
+// triangle of an intersection-free source (no cut refined them, no repair changed them) and
+// which must be tested for self-intersections (see groups()).
+// The solids are referenced, not copied: they must outlive this object. Building costs
+// O(total triangles) (a sort-free open-addressing table, 16 bytes per triangle); find() is O(1)
+// expected. Immutable after construction: safe to share across threads.
+class SourceTriangles {
+ public:
+  SourceTriangles() = default;
+  // Source s is sources[s] (nullptr entries are skipped).
+  explicit SourceTriangles(std::vector<const SolidMesh*> sources);
+  static constexpr uint32_t kNone = UINT32_MAX;
+  // The lowest-numbered source with a triangle whose positions are exactly {a, b, c}, or kNone.
+  uint32_t find(const Vec3d& a, const Vec3d& b, const Vec3d& c) const;
+  // Per triangle of `solid`: 1 + its source (find()) when it is exactly a source triangle, no
+  // other triangle of `solid` has the same three positions, and none of its vertices shares its
+  // position with another vertex of `solid`; 0 otherwise (a face a cut or a repair made, or a
+  // degenerate configuration). Two triangles of the same nonzero group are (as point sets) two
+  // distinct triangles of one source solid meeting, in `solid`, exactly where they meet in the
+  // source; so they do not intersect when that source is free of self-intersections.
+  // O(n log n) for n triangles.
+  std::vector<uint32_t> groups(const SolidMesh& solid) const;
+
+ private:
+  struct Entry {
+    uint64_t hash = 0;  // 0: empty slot
+    uint32_t source = 0, triangle = 0;
+  };
+  std::vector<const SolidMesh*> sources_;
+  std::vector<Entry> table_;  // power-of-two size, linear probing
+};
+
 // How the repairs below may change a cut solid.
 struct RepairOptions {
   // Snap length, in mesh units: an edge shorter than this is collapsed (one end merged into the
@@ -105,6 +159,11 @@ struct RepairOptions {
   const PositionSet* fixed = nullptr;
   // repair_self_intersections(): the longest edge it may collapse (0: 64 x snap_length).
   double max_repair_length = 0;
+  // repair_self_intersections(): the triangles of the intersection-free solids the piece was cut
+  // from (the input mesh and the cutters, as they were split). With it, each round tests only the
+  // pairs that are not two faces of one source (find_self_intersections_grouped() with
+  // sources->groups()); nullptr: every pair is tested.
+  const SourceTriangles* sources = nullptr;
 };
 
 // The repairs use engine.is_degenerate_triangle() (exact) for every zero-area test and, for
@@ -144,7 +203,10 @@ Result<SolidMesh> remove_degenerate_triangles(const SolidMesh& solid, const Bool
 // never moves, so fixed vertices stay bit-exact. `repaired` (optional) receives the number of
 // collapsed edges.
 // Errors: kUnsupported naming `what` and the number of pairs left when the collapses run out; the
-// engine's errors. Cost: one engine.find_self_intersections(solid, options.fixed) per round.
+// engine's errors. Cost: one engine.find_self_intersections_grouped(solid,
+// options.sources->groups(solid)) per round with options.sources (only pairs that are not two
+// faces of one source are tested: near the cuts), else find_self_intersections(solid,
+// options.fixed).
 Result<SolidMesh> repair_self_intersections(const SolidMesh& solid, const BooleanEngine& engine,
                                             std::string_view what, const RepairOptions& options,
                                             size_t* repaired = nullptr);

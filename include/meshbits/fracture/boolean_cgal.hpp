@@ -17,7 +17,9 @@ namespace meshbits {
 // (keep them comparable).
 // find_self_intersections(): CGAL's exact self_intersections(); with `fixed`, only the faces with a
 // vertex outside `fixed` and the faces near them (a hash grid of their boxes) are tested: O(k log
-// k + n) for k such faces instead of O(n log n).
+// k + n) for k such faces instead of O(n log n). find_self_intersections_grouped(): the faces of
+// group 0, the faces near a face of another group (a hash grid of one group bit mask per cell)
+// and they are tested together: O(n + k log k).
 // is_degenerate_triangle(): Epick's exact Collinear_3.
 // Thread safety: one shared immutable object; every call is reentrant. Never throws: CGAL
 // exceptions become kUnsupported or kInvalidMesh.

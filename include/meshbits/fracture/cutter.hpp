@@ -55,6 +55,11 @@ struct PlaneCutterParams {
   // Only for a quadrilateral that is not convex seen along n: the engine whose self-intersection
   // test checks the slab (it may fold). nullptr: such a quadrilateral is refused.
   const BooleanEngine* engine = nullptr;
+  // Round the slab's vertices to float32 (convex quadrilaterals), when a conservative check proves
+  // the rounded slab still free of zero-area triangles and self-intersections (otherwise it stays
+  // double). A float32 cutter is left unchanged by the fragments' rounding, so fracture()'s
+  // finishing test skips its faces (SourceTriangles, boolean.hpp). false: double, as computed.
+  bool round_to_float = true;
 };
 
 // Slab solid of a plane cut: the displaced sheet (faces +n), skirt walls straight down -n from
@@ -79,6 +84,10 @@ struct PlaneCutterParams {
 // widened by one cell, with the same back cap plane and wall rows (where the sub-grid reaches the
 // sheet's border its walls are the full slab's). It keeps a copy of the sheet's vertices.
 // O(quality^2) per crop for the footprint test plus the sub-slab's size.
+// Vertices: computed in double, then rounded to float32 when plane.round_to_float and the
+// rounded slab passes the builder's conservative intersection check (O(n) with a hash grid,
+// ~0.5-1 us per triangle); crops are built the same way and rounded likewise (a crop that fails
+// the check gives std::nullopt: the full slab is used), so they stay bit-identical to it.
 Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& mesh_bounds,
                                     CutterCrop* crop = nullptr);
 
@@ -91,6 +100,8 @@ struct CylinderCutterParams {
   // c0 to c1), like a label wrapped around. Called once per side vertex (not at a cone apex).
   // The caps' rims follow the displaced side; cap interiors are scaled copies of their rim.
   std::function<double(double angle, double t)> displacement;
+  // Round the vertices to float32 when proved safe, as PlaneCutterParams::round_to_float.
+  bool round_to_float = true;
 };
 
 // Closed cylinder solid. Frame as recipe.hpp's cylinder_frame(): axis a = normalize(c1 - c0),
@@ -102,6 +113,7 @@ struct CylinderCutterParams {
 // With `crop`, *crop receives the cylinder's CutterCrop: the rings whose axial slab meets the
 // box's axial range, plus one ring each side, closed by flat caps in the end rings' planes (the
 // full caps where the range reaches an end). Keeps a copy of the side's vertices. O(crop size).
+// Vertices rounded to float32 as the plane slab's (CylinderCutterParams::round_to_float).
 Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cylinder, CutterCrop* crop = nullptr);
 
 // A volumetric cut: the region {field > threshold} of a 3D field over [-1,1]^3, placed in the mesh.

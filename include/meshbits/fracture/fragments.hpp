@@ -65,12 +65,16 @@ struct FractureOptions {
   double snap_length = 0;
   // After rounding, find the self-intersections of every fragment and remove them by collapsing
   // short edges the cuts created (repair_self_intersections() in boolean.hpp); a fragment that
-  // still intersects itself is an error. Only faces with a vertex the cuts created are tested:
-  // O(k log n) per fragment for k such faces.
+  // still intersects itself is an error. Every pair of faces is tested except two faces that are
+  // exactly triangles of one source, the mesh or one cutter (SourceTriangles in boolean.hpp: such
+  // a pair does not intersect since the source does not); so the faces near the cuts are tested:
+  // O(n) + O(k log k) per fragment for k such faces. Plane and cylinder cutters are float32
+  // (PlaneCutterParams::round_to_float), so their faces survive the rounding unchanged.
   bool repair_self_intersections = true;
   // check_solid() every output fragment over all of its faces (repair_self_intersections
-  // already tests every face a cut created, which suffices for valid input; this also catches
-  // input that was not checked). Costs about one self-intersection test of the whole output.
+  // already tests every pair that is not two faces of one source, which suffices for valid
+  // input; this also catches input that was not checked). Costs about one self-intersection
+  // test of the whole output.
   bool check_fragments = false;
   // Optional, one per cutter (or empty: none): cutter j is cropped to the box of every piece it
   // splits with crops[j] (CutterCrop in cutter.hpp, built by the cutter builders; an empty
@@ -113,7 +117,8 @@ struct FractureOptions {
 // removes (move the cutter slightly); kCancelled when options.progress->cancel was set. Parallel
 // across fragments (TBB) above options.parallel_min_triangles.
 // Cost: one split per (fragment, touching cutter) pair, plus per fragment a self-intersection
-// test of the faces the cuts created (O(k log n)).
+// test of the faces that are not source triangles and of the source faces near them
+// (O(n + k log k)), and once a table of the mesh's and cutters' triangles (O(total triangles)).
 // Every boolean, zero-area and self-intersection test goes through `engine` (the engine's own
 // errors are passed on, prefixed with the cutter or fragment); the guarantees above assume an
 // engine that meets the BooleanEngine contract.

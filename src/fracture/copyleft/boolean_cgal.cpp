@@ -5,8 +5,9 @@
 #include <array>
 #include <cmath>
 #include <exception>
-#include <unordered_set>
+#include <span>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -309,6 +310,175 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_self_intersections(
   return pairs;
 }
 
+// Cell key -> bit mask, open addressing (keys are nonzero).
+class CellMasks {
+ public:
+  explicit CellMasks(size_t expected) {
+    size_t n = 64;
+    while (n < 2 * expected) n *= 2;
+    keys_.assign(n, 0);
+    masks_.assign(n, 0);
+  }
+  void add(uint64_t key, uint64_t bits) {
+    if (2 * (count_ + 1) > keys_.size()) grow();
+    size_t i = slot(key);
+    if (keys_[i] == 0) keys_[i] = key, ++count_;
+    masks_[i] |= bits;
+  }
+  uint64_t get(uint64_t key) const { return masks_[slot(key)]; }  // 0 when absent
+
+ private:
+  size_t slot(uint64_t key) const {
+    const size_t mask = keys_.size() - 1;
+    size_t i = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+    while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask;
+    return i;
+  }
+  void grow() {
+    std::vector<uint64_t> keys = std::move(keys_), masks = std::move(masks_);
+    keys_.assign(2 * keys.size(), 0);
+    masks_.assign(2 * keys.size(), 0);
+    count_ = 0;
+    for (size_t i = 0; i < keys.size(); ++i)
+      if (keys[i] != 0) add(keys[i], masks[i]);
+  }
+  std::vector<uint64_t> keys_, masks_;
+  size_t count_ = 0;
+};
+
+// find_self_intersections_grouped(): every pair except two faces of one nonzero group. Faces are
+// binned in a hash grid (cell = twice the mean face size); each cell holds the OR of one bit per
+// group present (bit 63: group 0, and groups beyond the 63rd distinct one). A face is tested when
+// it is group 0 or a cell under its box holds another group's bit: then every face whose box
+// touches its box is tested too (the pair shares that cell), so every pair with touching boxes
+// and not of one group is among the tested faces, which are tested together as a mesh of their
+// own (a superset of the pairs needed; the exact test sorts them out). Faces spanning more than
+// 64 cells are compared with every face directly. O(n) plus the test of the faces near the cuts.
+Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersections(
+    const SolidMesh& solid, std::span<const uint32_t> group) {
+  const size_t nt = solid.triangle_count();
+  if (group.size() != nt)
+    return Error{Status::kInvalidArgument,
+                 "find_self_intersections_grouped: one group per triangle is needed"};
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  if (std::all_of(group.begin(), group.end(), [](uint32_t g) { return g == 0; }))
+    return cgal_self_intersections(solid, nullptr);
+  for (uint32_t v : solid.triangles)
+    if (v >= solid.vertex_count())
+      return invalid("mesh", "has an index out of range", "repair the mesh");
+  try {
+    constexpr uint64_t kAny = uint64_t{1} << 63;  // group 0 (tested against everything)
+    std::vector<uint64_t> bit(nt);
+    std::vector<uint32_t> seen;  // the groups given bits 0..62, in order of first use
+    std::vector<CGAL::Bbox_3> boxes(nt);
+    CGAL::Bbox_3 around;
+    double size = 0;
+    for (uint32_t t = 0; t < nt; ++t) {
+      const uint32_t g = group[t];
+      if (g == 0) {
+        bit[t] = kAny;
+      } else {
+        size_t k = std::find(seen.begin(), seen.end(), g) - seen.begin();
+        if (k == seen.size() && seen.size() < 63) seen.push_back(g);
+        bit[t] = k < 63 ? uint64_t{1} << k : kAny;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const double* q = &solid.positions[3 * size_t{solid.triangles[3 * size_t{t} + k]}];
+        boxes[t] += CGAL::Bbox_3(q[0], q[1], q[2], q[0], q[1], q[2]);
+      }
+      around += boxes[t];
+      const CGAL::Bbox_3& b = boxes[t];
+      size += std::max({b.xmax() - b.xmin(), b.ymax() - b.ymin(), b.zmax() - b.zmin()});
+    }
+    // At least 2^-20 of the region: cell indices stay below 2^21 (they are packed in the key).
+    const double extent = std::max({around.xmax() - around.xmin(), around.ymax() - around.ymin(),
+                                    around.zmax() - around.zmin(), 1e-300});
+    const double cell = std::max(2 * size / static_cast<double>(nt), std::ldexp(extent, -20));
+    constexpr int64_t kMaxCells = 64;
+    auto cell_range = [&](const CGAL::Bbox_3& b, std::array<int64_t, 6>& r) {
+      for (int a = 0; a < 3; ++a) {
+        r[a] = static_cast<int64_t>(std::floor((b.min(a) - around.min(a)) / cell));
+        r[3 + a] = static_cast<int64_t>(std::floor((b.max(a) - around.min(a)) / cell));
+      }
+      int64_t n = 1;
+      for (int a = 0; a < 3; ++a) n = std::min<int64_t>(n * (r[3 + a] - r[a] + 1), kMaxCells + 1);
+      return n;
+    };
+    auto key = [](int64_t x, int64_t y, int64_t z) {
+      return (static_cast<uint64_t>(x) | static_cast<uint64_t>(y) << 21 |
+              static_cast<uint64_t>(z) << 42) +
+             1;
+    };
+    CellMasks cells(2 * nt);
+    std::vector<uint32_t> huge;
+    std::array<int64_t, 6> r{};
+    for (uint32_t t = 0; t < nt; ++t) {
+      if (cell_range(boxes[t], r) > kMaxCells) {
+        huge.push_back(t);
+        continue;
+      }
+      for (int64_t x = r[0]; x <= r[3]; ++x)
+        for (int64_t y = r[1]; y <= r[4]; ++y)
+          for (int64_t z = r[2]; z <= r[5]; ++z) cells.add(key(x, y, z), bit[t]);
+    }
+    if (huge.size() * nt > (size_t{1} << 24)) return cgal_self_intersections(solid, nullptr);
+    std::vector<uint8_t> tested(nt, 0);
+    size_t count = 0;
+    for (uint32_t t = 0; t < nt; ++t) {
+      if (bit[t] == kAny) {
+        tested[t] = 1;
+      } else if (cell_range(boxes[t], r) <= kMaxCells) {
+        uint64_t other = 0;
+        for (int64_t x = r[0]; x <= r[3] && !other; ++x)
+          for (int64_t y = r[1]; y <= r[4] && !other; ++y)
+            for (int64_t z = r[2]; z <= r[5] && !other; ++z)
+              other |= cells.get(key(x, y, z)) & ~bit[t];
+        tested[t] = other != 0;
+      }
+    }
+    for (uint32_t h : huge) {
+      tested[h] = 1;
+      for (uint32_t t = 0; t < nt; ++t)
+        if (!tested[t] && (bit[t] != bit[h] || bit[h] == kAny) &&
+            CGAL::do_overlap(boxes[t], boxes[h]))
+          tested[t] = 1;
+    }
+    for (uint8_t x : tested) count += x;
+    if (count == 0) return pairs;
+    if (count == nt) return cgal_self_intersections(solid, nullptr);
+    SurfaceMesh sm;
+    std::vector<uint32_t> face_of, vertex_of(solid.vertex_count(), UINT32_MAX);
+    for (uint32_t t = 0; t < nt; ++t) {
+      if (!tested[t]) continue;
+      VertexIndex v[3];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t i = solid.triangles[3 * size_t{t} + k];
+        if (vertex_of[i] == UINT32_MAX) {
+          const double* q = &solid.positions[3 * size_t{i}];
+          vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
+        }
+        v[k] = VertexIndex(vertex_of[i]);
+      }
+      // A subset of a manifold mesh that Surface_mesh cannot hold (two fans meeting at a vertex,
+      // added in an unlucky order): test the whole mesh instead.
+      if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face())
+        return cgal_self_intersections(solid, nullptr);
+      face_of.push_back(t);
+    }
+    std::vector<std::pair<FaceIndex, FaceIndex>> found;
+    PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
+    for (const auto& [fa, fb] : found) {
+      const uint32_t a = face_of[fa.idx()], b = face_of[fb.idx()];
+      pairs.emplace_back(std::min(a, b), std::max(a, b));
+    }
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  } catch (const std::exception& e) {
+    return Error{Status::kInvalidMesh, std::string("self-intersection test failed: ") + e.what()};
+  }
+  return pairs;
+}
+
 class CgalBooleanEngine final : public BooleanEngine {
  public:
   const char* name() const noexcept override { return "cgal"; }
@@ -322,6 +492,10 @@ class CgalBooleanEngine final : public BooleanEngine {
   Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(
       const SolidMesh& solid, const PositionSet* fixed = nullptr) const override {
     return cgal_self_intersections(solid, fixed);
+  }
+  Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections_grouped(
+      const SolidMesh& solid, std::span<const uint32_t> group) const override {
+    return cgal_grouped_self_intersections(solid, group);
   }
   bool is_degenerate_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c) const override {
     return Kernel::Collinear_3()(Point(a[0], a[1], a[2]), Point(b[0], b[1], b[2]),

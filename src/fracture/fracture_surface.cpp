@@ -69,7 +69,10 @@ Result<std::vector<SolidMesh>> fracture_surface(const SolidMesh& surface,
         next.push_back(std::move(piece));
         continue;
       }
+      if (options.progress && options.progress->cancel.load(std::memory_order_relaxed))
+        return Error{Status::kCancelled, "cancelled"};
       Result<SplitResult> parts = engine.split_surface(piece, cutter);
+      if (options.progress) options.progress->splits.fetch_add(1, std::memory_order_relaxed);
       if (!parts)
         return Error{parts.status(), std::string("cutter ")
                                          .append(std::to_string(j))
@@ -96,6 +99,15 @@ Result<std::vector<SolidMesh>> fracture_surface(const SolidMesh& surface,
     canonicalize(piece);
   }
   std::erase_if(pieces, [](const SolidMesh& p) { return p.triangle_count() == 0; });
+  if (FractureProgress* progress = options.progress) {  // the job API's counters and stream
+    if (progress->cancel.load(std::memory_order_relaxed)) return Error{Status::kCancelled, "cancelled"};
+    progress->pieces.fetch_add(pieces.size());
+    progress->total.store(progress->first_index.load() + pieces.size());
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      progress->finished.fetch_add(1);
+      if (progress->on_fragment) progress->on_fragment(progress->first_index.load() + i, pieces[i]);
+    }
+  }
   return pieces;
 }
 

@@ -236,6 +236,27 @@ TEST(RealWorld, OpenBunny_InSurfaceModeGivesOpenPieces) {
     area += area_of(s);
   }
   EXPECT_NEAR(area, area_of(input), 1e-6 * area_of(input));
+  // The job API's counters and stream cover surface parts too; a cancel stops the cut.
+  {
+    FractureProgress progress;
+    std::vector<size_t> streamed;
+    progress.on_fragment = [&](size_t index, const SolidMesh& f) {
+      streamed.push_back(index);
+      EXPECT_GT(f.triangle_count(), 0u);
+    };
+    DecodeFractureOptions po = o;
+    po.fracture.progress = &progress;
+    ASSERT_TRUE(decode_fracture(m.positions, m.triangles, engine(), po).ok());
+    EXPECT_EQ(streamed, (std::vector<size_t>{0, 1}));
+    EXPECT_EQ(progress.finished.load(), 2u);
+    EXPECT_EQ(progress.total.load(), 2u);
+    EXPECT_GE(progress.splits.load(), 1u);
+    FractureProgress stop;
+    stop.cancel = true;
+    po.fracture.progress = &stop;
+    EXPECT_EQ(decode_fracture(m.positions, m.triangles, engine(), po).status(), Status::kCancelled);
+    EXPECT_EQ(stop.splits.load(), 0u);
+  }
   // Explode moves the pieces apart along the plane's normal.
   o.explode = 0.1;
   Result<DecodedFracture> x = decode_fracture(m.positions, m.triangles, engine(), o);

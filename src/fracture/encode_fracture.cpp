@@ -408,9 +408,18 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
       use = &subset;
     }
     if (fo.progress) fo.progress->first_index = fragments.size();  // the job API's indices
-    Result<std::vector<SolidMesh>> pieces =
-        part.solid ? fracture_with_recipe_cutters(part.mesh, *use, engine, fo)
-                   : fracture_surface(part.mesh, use->solids, engine, fo);
+    std::optional<Result<std::vector<SolidMesh>>> cut;
+    auto run = [&] {
+      cut.emplace(part.solid ? fracture_with_recipe_cutters(part.mesh, *use, engine, fo)
+                             : fracture_surface(part.mesh, use->solids, engine, fo));
+    };
+    // With 1 thread fracture() runs on the calling thread; the arena keeps what it calls there
+    // too (outside one, the whole-mesh self-intersection test would take TBB's default threads).
+    if (fo.threads == 1)
+      tbb::task_arena(1).execute(run);
+    else
+      run();
+    Result<std::vector<SolidMesh>>& pieces = *cut;
     if (!pieces) {
       Error e = pieces.error();
       if (part_count > 1)

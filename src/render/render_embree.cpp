@@ -73,6 +73,10 @@ struct Prepared {
   const RenderMesh* src = nullptr;
   std::vector<float> world;    // 3 per vertex + padding
   std::vector<float> normals;  // 3 per vertex, unit or zero
+  // 9 per triangle, its corners' normals (copies), for a scene of one mesh: the packet shading
+  // then reads one place per hit, known from the primID alone (prefetched right after the trace),
+  // not the triangle and then its three vertices.
+  std::vector<float> corner_normals;
 };
 
 void transform_point(const std::array<float, 16>& m, const std::array<float, 3>& off,
@@ -147,7 +151,7 @@ Result<void> validate(const RenderMesh& m, size_t index) {
   return {};
 }
 
-Prepared prepare(const RenderMesh& m) {
+Prepared prepare(const RenderMesh& m, bool corner_normals) {
   Prepared p;
   p.src = &m;
   const size_t nv = m.positions.size() / 3, nt = m.triangles.size() / 3;
@@ -175,6 +179,13 @@ Prepared prepare(const RenderMesh& m) {
     if (l > 0 && std::isfinite(l))
       for (int j = 0; j < 3; ++j)
         p.normals[3 * v + static_cast<size_t>(j)] = static_cast<float>(n[j] / l);
+  }
+  if (corner_normals) {
+    p.corner_normals.resize(9 * nt);
+    for (size_t t = 0; t < nt; ++t)
+      for (size_t k = 0; k < 3; ++k)
+        std::memcpy(&p.corner_normals[9 * t + 3 * k],
+                    &p.normals[3 * size_t{m.triangles[3 * t + k]}], 3 * sizeof(float));
   }
   return p;
 }
@@ -393,7 +404,8 @@ struct Shader {
 struct PacketShading {
   static constexpr int kLanes = 16;
   const float* normals[kLanes];            // the hit mesh's vertex normals (a dummy zero on a miss)
-  alignas(64) uint32_t corner[3][kLanes];  // the hit triangle's vertices
+  alignas(64) uint32_t corner[3][kLanes];  // the hit triangle's vertices (several meshes)
+  alignas(64) uint32_t prim[kLanes];       // the hit triangle (one mesh; 0 on a miss: in range)
   alignas(64) float n[9][kLanes];  // the corner normals: n[3 * k + j] is corner k's component j
   alignas(64) float base[3][kLanes];
   alignas(64) float ao[kLanes];       // 1 without AO (shade * 1 is shade, bit for bit)
@@ -402,24 +414,25 @@ struct PacketShading {
   alignas(64) int32_t hit[kLanes];    // nonzero: the lane is valid and hit something
   alignas(64) uint32_t rgba[kLanes];  // the pixel's bytes in memory order (background on a miss)
 
-  // First half of the gathering, right after the trace: which lanes hit, their triangles' corners
-  // (loads that miss the cache: in a pass over the 16 lanes, so the CPU overlaps them), and a
-  // prefetch of the corners' normals, which first_pass() reads after shading the previous packet.
+  // First half of the gathering, right after the trace: which lanes hit and a prefetch of their
+  // corners' normals, which first_pass() reads after shading the previous packet. One mesh: the
+  // normals' place follows from the primID (Prepared::corner_normals). Several: the triangles'
+  // corners are loaded first (misses, in a pass over the 16 lanes that the CPU overlaps).
   MESHBITS_INLINE void locate(const Shader& s, const RTCRayHit16& rh, const int* valid) {
-    if (s.single) {  // one mesh with triangles: no per-lane mesh, loops the compiler vectorises
-      const uint32_t* triangles = (*s.meshes)[0].src->triangles.data();
-      const float* vertex_normals = (*s.meshes)[0].normals.data();
+    if (s.single) {  // one mesh: no per-lane mesh or triangle, loops the compiler vectorises
+      const float* cn = (*s.meshes)[0].corner_normals.data();
       const float* color = (*s.meshes)[0].src->color.data();
       for (int l = 0; l < kLanes; ++l)
         hit[l] = valid[l] != 0 && rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID;
-      uint32_t prim[kLanes];  // triangle 0 on a miss: harmless, in range
       for (int l = 0; l < kLanes; ++l) prim[l] = hit[l] != 0 ? rh.hit.primID[l] : 0;
-      for (int k = 0; k < 3; ++k)
-        for (int l = 0; l < kLanes; ++l) corner[k][l] = triangles[3 * size_t{prim[l]} + k];
       for (int j = 0; j < 3; ++j)
         for (int l = 0; l < kLanes; ++l) base[j][l] = hit[l] != 0 ? color[j] : 0.0f;
-      for (int l = 0; l < kLanes; ++l) normals[l] = vertex_normals;
-      prefetch_normals();
+#if defined(__GNUC__) || defined(__clang__)
+      for (int l = 0; l < kLanes; ++l) {  // 36 bytes: one cache line or two
+        __builtin_prefetch(cn + 9 * size_t{prim[l]});
+        __builtin_prefetch(cn + 9 * size_t{prim[l]} + 8);
+      }
+#endif
       return;
     }
     static constexpr uint32_t kNoTriangle[3] = {0, 0, 0};
@@ -455,11 +468,9 @@ struct PacketShading {
   // faces, AO, textures and wires.
   MESHBITS_INLINE void gather(const Shader& s, const RTCRayHit16& rh) {
     if (s.single) {
-      const float* vertex_normals = normals[0];
-      for (int k = 0; k < 3; ++k)
-        for (int j = 0; j < 3; ++j)
-          for (int l = 0; l < kLanes; ++l)
-            n[3 * k + j][l] = vertex_normals[3 * size_t{corner[k][l]} + static_cast<size_t>(j)];
+      const float* cn = (*s.meshes)[0].corner_normals.data();
+      for (int i = 0; i < 9; ++i)
+        for (int l = 0; l < kLanes; ++l) n[i][l] = cn[9 * size_t{prim[l]} + static_cast<size_t>(i)];
     } else {
       for (int k = 0; k < 3; ++k)
         for (int l = 0; l < kLanes; ++l) {
@@ -476,10 +487,10 @@ struct PacketShading {
       }
       const Prepared& p = (*s.meshes)[rh.hit.geomID[l]];
       const RenderMesh& m = *p.src;
-      const uint32_t prim = rh.hit.primID[l];
-      const uint32_t* tri = &m.triangles[3 * size_t{prim}];
+      const uint32_t t = rh.hit.primID[l];
+      const uint32_t* tri = &m.triangles[3 * size_t{t}];
       const float hu = rh.hit.u[l], hv = rh.hit.v[l], hw = 1.0f - hu - hv;
-      const bool interior = !m.interior.empty() && m.interior[prim];
+      const bool interior = !m.interior.empty() && m.interior[t];
       flat[l] = interior;
       ao[l] = m.vertex_ao.empty() ? 1.0f
                                   : std::clamp(hw * m.vertex_ao[tri[0]] + hu * m.vertex_ao[tri[1]] +
@@ -489,7 +500,7 @@ struct PacketShading {
         for (int j = 0; j < 3; ++j) base[j][l] = m.interior_color[static_cast<size_t>(j)];
       } else if (m.texture) {
         float b[3];
-        Shader::texel(m, prim, tri, hu, hv, hw, b);
+        Shader::texel(m, t, tri, hu, hv, hw, b);
         for (int j = 0; j < 3; ++j) base[j][l] = b[j];
       }
       wire[l] = s.wireframe && s.on_wire(p, tri, hu, hv, hw);
@@ -725,9 +736,10 @@ Result<std::unique_ptr<Context>> build(std::span<const RenderMesh> meshes, const
   rtcSetSceneFlags(c.scene.get(), RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(c.scene.get(), RTC_BUILD_QUALITY_MEDIUM);
   Result<void> built;
+  const bool single = meshes.size() == 1 && !meshes[0].triangles.empty();
   c.run([&] {
     tbb::parallel_for(size_t{0}, meshes.size(),
-                      [&](size_t i) { c.prepared[i] = prepare(meshes[i]); });
+                      [&](size_t i) { c.prepared[i] = prepare(meshes[i], single); });
     for (size_t i = 0; i < meshes.size(); ++i) {
       const RenderMesh& m = meshes[i];
       RTCGeometry geom = rtcNewGeometry(c.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -775,7 +787,7 @@ Result<std::unique_ptr<Context>> build(std::span<const RenderMesh> meshes, const
   s.plain = !o.wireframe;
   for (const RenderMesh& m : meshes)
     if (!m.interior.empty() || !m.vertex_ao.empty() || m.texture) s.plain = false;
-  s.single = meshes.size() == 1 && !meshes[0].triangles.empty();
+  s.single = single;
   s.wire_half_width = o.wire_width / 2;
   std::memcpy(s.wire_color, o.wire_color.data(), sizeof s.wire_color);
   for (size_t j = 0; j < 3; ++j) {

@@ -4,14 +4,17 @@
 //
 // CGAL's own Parallel_tag version shuffles the boxes and runs 16 segment trees over 4 copies of
 // them: on 2 cores it took 2.5x the sequential time (bulb.obj, 5,664 faces: 9 -> 23 ms). Here
-// the faces are split in two at the median of their lowest coordinate along the longest axis
-// of the mesh: A (lowest coordinate below the split) and B (the others). A pair inside A or
-// inside B is found by the sequential test of that half; a pair (a in A, b in B) has
-// overlapping boxes (a pair of intersecting triangles always has), so
-//   a.max >= b.min >= split  and  b.min <= a.max <= reach = max{a.max : a in A, a.max >= split},
-// and both lie in the thin slab C = {a in A : a.max >= split} + {b in B : b.min <= reach}, whose
-// own test finds it. The three tests run in parallel; pairs found twice (inside the slab) are
-// left for the caller to remove (it sorts the pairs and drops duplicates).
+// the faces are split into k parts at quantiles s_1 < ... < s_{k-1} of their lowest coordinate
+// along the longest axis of the mesh (part p: s_p <= lowest < s_{p+1}). A pair inside a part is
+// found by the sequential test of that part. A pair (a, b) from parts i < j has overlapping boxes
+// (a pair of intersecting triangles always has), so
+//   a.max >= b.min >= s_j > a.min  and  b.min <= a.max <= reach_j = max{f.max : f.min < s_j <=
+//   f.max},
+// and both lie in the thin slab C_j = {f : f.min < s_j <= f.max} + {f : s_j <= f.min <= reach_j},
+// whose own test finds it. The k parts and k - 1 slabs are tested as parallel tasks (k = 2 per
+// thread, so that work stealing evens out parts of unequal cost: bulb.obj's two halves along its
+// axis cost 2.5 and 5.4 ms); pairs found twice (inside a slab) are left for the caller to remove
+// (it sorts the pairs and drops duplicates).
 #pragma once
 
 #include <algorithm>
@@ -21,7 +24,7 @@
 #include <vector>
 
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 namespace meshbits::cgal_detail {
@@ -67,37 +70,36 @@ void split_self_intersections(
     lo.push_back(l);
     hi.push_back(h);
   }
+  const size_t threads = static_cast<size_t>(tbb::this_task_arena::max_concurrency());
+  const size_t k = std::min<size_t>(2 * threads, 16);
   std::vector<double> sorted = lo;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
-                   sorted.end());
-  const double split = sorted[n / 2];
-  std::vector<Face> a, b, slab;
-  double reach = split;
-  bool any_reach = false;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<double> splits;  // s_1 .. s_{k-1}, increasing, distinct
+  for (size_t p = 1; p < k; ++p) {
+    const double s = sorted[p * n / k];
+    if (splits.empty() || s > splits.back()) splits.push_back(s);
+  }
+  const size_t parts = splits.size() + 1;
+  std::vector<std::vector<Face>> tested(2 * parts - 1);  // parts, then the slabs C_1 .. C_{k-1}
+  std::vector<double> reach(splits);
   for (size_t i = 0; i < n; ++i) {
-    if (lo[i] < split) {
-      a.push_back(faces[i]);
-      if (hi[i] >= split) {
-        slab.push_back(faces[i]);
-        reach = std::max(reach, hi[i]);
-        any_reach = true;
-      }
-    } else {
-      b.push_back(faces[i]);
+    const size_t p =
+        static_cast<size_t>(std::upper_bound(splits.begin(), splits.end(), lo[i]) - splits.begin());
+    tested[p].push_back(faces[i]);
+    for (size_t j = p; j < splits.size() && splits[j] <= hi[i]; ++j) {
+      tested[parts + j].push_back(faces[i]);  // lowest < s_j <= highest
+      reach[j] = std::max(reach[j], hi[i]);
     }
   }
-  if (any_reach)
-    for (size_t i = 0; i < n; ++i)
-      if (lo[i] >= split && lo[i] <= reach) slab.push_back(faces[i]);
-  Pairs fa, fb, fs;
-  tbb::parallel_invoke(
-      [&] { PMP::self_intersections<CGAL::Sequential_tag>(a, mesh, std::back_inserter(fa)); },
-      [&] { PMP::self_intersections<CGAL::Sequential_tag>(b, mesh, std::back_inserter(fb)); },
-      [&] {
-        if (any_reach)
-          PMP::self_intersections<CGAL::Sequential_tag>(slab, mesh, std::back_inserter(fs));
-      });
-  for (const Pairs* p : {&fa, &fb, &fs}) found.insert(found.end(), p->begin(), p->end());
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < splits.size() && splits[j] <= lo[i]; ++j)
+      if (lo[i] <= reach[j] && tested[parts + j].size() > 0) tested[parts + j].push_back(faces[i]);
+  std::vector<Pairs> out(tested.size());
+  tbb::parallel_for(size_t{0}, tested.size(), [&](size_t t) {
+    if (!tested[t].empty())
+      PMP::self_intersections<CGAL::Sequential_tag>(tested[t], mesh, std::back_inserter(out[t]));
+  });
+  for (const Pairs& p : out) found.insert(found.end(), p.begin(), p.end());
 }
 
 }  // namespace meshbits::cgal_detail

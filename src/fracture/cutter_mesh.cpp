@@ -330,6 +330,8 @@ bool rounded_is_proper(const SolidMesh& m) {
       for (int a = 1; a < 3; ++a)
         if (std::fabs(n[a]) > std::fabs(n[k])) k = a;
       const int x = (k + 1) % 3, y = (k + 2) % 3;
+      const Vec3d corner[3] = {p0, m.vertex(v[1]), m.vertex(v[2])};
+      const double sign = n[k] > 0 ? 1 : -1;  // the projection's orientation (its area is n[k] / 2)
       // Slack: the triangle lies within rounding error (~1e-16 of the box) of the plane through
       // p0 with normal n; 1e-9 of the box (plus a millionth of a cell) is far more.
       const double slack =
@@ -342,6 +344,22 @@ bool rounded_is_proper(const SolidMesh& m) {
           const double x1 = std::min(b.max[x], around.min[x] + static_cast<double>(i + 1) * cell);
           const double y0 = std::max(b.min[y], around.min[y] + static_cast<double>(j) * cell);
           const double y1 = std::min(b.max[y], around.min[y] + static_cast<double>(j + 1) * cell);
+          // Columns the triangle's projection misses (some edge has the whole rectangle beyond
+          // it by more than the slack) hold none of it: a long thin triangle's box is mostly
+          // empty.
+          bool misses = false;
+          for (int e = 0; e < 3 && !misses; ++e) {
+            const Vec3d& P = corner[e];
+            const Vec3d& Q = corner[(e + 1) % 3];
+            const double ex = Q[x] - P[x], ey = Q[y] - P[y];
+            const double limit = -slack * std::sqrt(ex * ex + ey * ey);
+            double most = -INFINITY;  // the largest inward distance of a corner, times |PQ|
+            for (double cx : {x0, x1})
+              for (double cy : {y0, y1})
+                most = std::max(most, (ex * (cy - P[y]) - ey * (cx - P[x])) * sign);
+            misses = most < limit;
+          }
+          if (misses) continue;
           double zlo = INFINITY, zhi = -INFINITY;
           for (double cx : {x0, x1})
             for (double cy : {y0, y1}) {
@@ -402,9 +420,10 @@ bool rounded_is_proper(const SolidMesh& m) {
         for (uint32_t s = r.begin(); s != r.end() && !failed.load(std::memory_order_relaxed); ++s)
           for (uint32_t i = tri_start[s]; i < tri_start[s + 1]; ++i) {
             const uint32_t c = tri_cells[i];
-            for (uint32_t j = start[c]; j < start[c + 1]; ++j) {
-              const uint32_t t = items[j];
-              if (t <= s || stamp[t] == s) continue;
+            // A cell's triangles are in increasing order: walk down to the first one <= s.
+            for (uint32_t j = start[c + 1]; j > start[c] && items[j - 1] > s; --j) {
+              const uint32_t t = items[j - 1];
+              if (stamp[t] == s) continue;
               stamp[t] = s;
               if (boxes[s].overlaps(boxes[t]) && !proper(s, t)) {
                 failed = true;

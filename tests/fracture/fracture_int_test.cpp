@@ -160,7 +160,7 @@ TEST(FractureRecord, SettingsChangeIsRefusedAndOtherTypesAreNotDecoded) {
   auto refused = embed_records(m.positions, {Record{RecordType::kText, "x", {'a'}}}, other);
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.status(), Status::kInvalidArgument);
-  EXPECT_NE(refused.error().message.find("fracture record ('cut')"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("fracture record 'cut' is tied"), std::string::npos) << refused.error().message;
   EXPECT_EQ(m.positions, encoded);  // nothing changed
   auto wrong = read_fracture_record(Record{RecordType::kText, "x", {'a'}}, fracture_frame(res, s));
   ASSERT_FALSE(wrong.ok());

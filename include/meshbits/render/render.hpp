@@ -166,7 +166,8 @@ struct RenderOptions {
 // Renders the meshes (two-sided, smooth-shaded) into a width x height RGBA8 image. Deterministic:
 // the pixels depend only on the inputs and options (not on `threads` or scheduling): every pixel
 // is computed once by one thread from its own rays. Cost: an Embree BVH build (~100 bytes per
-// triangle) plus one ray per pixel, traced 16 at a time (4x4 pixel blocks) in 32x32 tiles with TBB,
+// triangle, +36 for a scene of one mesh: its corner normals) plus one ray per pixel, traced and
+// shaded 16 at a time (4x4 pixel blocks) in 32x32 tiles with TBB,
 // plus samples^2 rays per discontinuity pixel (a few percent of the image for a framed mesh;
 // 9 bytes per pixel for the first pass's hit records and the mask when samples > 1).
 // Errors: kInvalidArgument (image size outside 1..16384, a NaN option, span sizes that do not

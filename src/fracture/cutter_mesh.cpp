@@ -268,7 +268,7 @@ class CellIds {
 // True when the closed solid `m` (float32-rounded) is proved free of zero-area triangles and of
 // self-intersections: every pair of triangles that can meet is proved to meet only in what they
 // share (edge_pair_proper, vertex_pair_proper, disjoint_pair_proper). Triangles are binned in a
-// hash grid (cell 2x the mean triangle size) in every cell their box covers, or, for a triangle
+// hash grid (cell 2x the median triangle size) in every cell their box covers, or, for a triangle
 // whose box covers more than 8 cells (a fan's long triangles), in the cells its plane crosses
 // (column by column along the plane's steepest axis, with a generous slack): a superset of the
 // cells the triangle meets, so two triangles that meet share a cell. Each pair sharing a cell is
@@ -279,7 +279,7 @@ bool rounded_is_proper(const SolidMesh& m) {
   if (nt == 0) return false;
   std::vector<Box3> boxes(nt);
   Box3 around;
-  double size = 0;
+  std::vector<double> sizes(nt);
   for (size_t t = 0; t < nt; ++t) {
     const uint32_t* v = &m.triangles[3 * t];
     if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) return false;
@@ -293,13 +293,17 @@ bool rounded_is_proper(const SolidMesh& m) {
       around.min[a] = std::min(around.min[a], boxes[t].min[a]);
       around.max[a] = std::max(around.max[a], boxes[t].max[a]);
     }
-    size += std::max({boxes[t].max[0] - boxes[t].min[0], boxes[t].max[1] - boxes[t].min[1],
-                      boxes[t].max[2] - boxes[t].min[2]});
+    sizes[t] = std::max({boxes[t].max[0] - boxes[t].min[0], boxes[t].max[1] - boxes[t].min[1],
+                         boxes[t].max[2] - boxes[t].min[2]});
   }
+  // The median size, not the mean: a slab's few long wall and fan triangles would inflate the
+  // mean and crowd the sheet's cells (an 8,960-triangle slab: 322 cells, 2.4x the visits).
+  std::nth_element(sizes.begin(), sizes.begin() + static_cast<std::ptrdiff_t>(nt / 2), sizes.end());
+  const double size = sizes[nt / 2];
   const double extent = std::max({around.max[0] - around.min[0], around.max[1] - around.min[1],
                                   around.max[2] - around.min[2]});
   if (!(extent > 0) || !std::isfinite(extent)) return false;
-  const double cell = std::max(2 * size / static_cast<double>(nt), std::ldexp(extent, -18));
+  const double cell = std::max(2 * size, std::ldexp(extent, -18));
   auto index = [&](double x, int a) {
     return static_cast<int64_t>(std::floor((x - around.min[a]) / cell));
   };

@@ -274,7 +274,10 @@ class CellIds {
 // cells the triangle meets, so two triangles that meet share a cell. Each pair sharing a cell is
 // examined once (a stamp per triangle). O(n) for triangles of even size. False as well when a
 // triangle would need more than 2^16 cells (the caller then keeps the double cutter).
-bool rounded_is_proper(const SolidMesh& m) {
+// The first `known` triangles are known to be proper among themselves (a crop's triangles that
+// are bit for bit the certified full cutter's, sharing vertices as there): their pairs are
+// skipped, every pair involving another triangle is proved.
+bool rounded_is_proper(const SolidMesh& m, size_t known = 0) {
   const size_t nt = m.triangle_count();
   if (nt == 0) return false;
   std::vector<Box3> boxes(nt);
@@ -427,6 +430,7 @@ bool rounded_is_proper(const SolidMesh& m) {
             // A cell's triangles are in increasing order: walk down to the first one <= s.
             for (uint32_t j = start[c + 1]; j > start[c] && items[j - 1] > s; --j) {
               const uint32_t t = items[j - 1];
+              if (t < known) break;  // then s < t < known too, and so is every t below
               if (stamp[t] == s) continue;
               stamp[t] = s;
               if (boxes[s].overlaps(boxes[t]) && !proper(s, t)) {
@@ -558,7 +562,10 @@ struct PlaneSlab {
       for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
     if (rounded) {  // built in double as the full slab was, then rounded as it was: the same bits
       round_positions(m);
-      if (!rounded_is_proper(m)) return std::nullopt;  // unproved: the full slab cuts instead
+      // build() puts the sheet's triangles first: the full slab's, proved with it.
+      const size_t sheet_triangles = 2 * size_t{i1 - i0} * (j1 - j0);
+      if (!rounded_is_proper(m, sheet_triangles))
+        return std::nullopt;  // unproved: the full slab cuts instead
     }
     return m;
   }
@@ -821,6 +828,7 @@ struct CylinderPlan {
         if (!is_apex(k + 1)) push_triangle(m, vertex(k, j), vertex(k + 1, j + 1), vertex(k + 1, j));
         if (!is_apex(k)) push_triangle(m, vertex(k, j), vertex(k, j + 1), vertex(k + 1, j + 1));
       }
+    const size_t side_triangles = m.triangle_count();  // the full cylinder's, proved with it
     auto cap = [&](uint32_t k, bool top) {
       if (is_apex(k)) return;
       std::vector<uint32_t> rim(S);
@@ -834,7 +842,8 @@ struct CylinderPlan {
     cap(k1, true);
     if (rounded) {  // built in double as the full cylinder was, then rounded as it was
       round_positions(m);
-      if (!rounded_is_proper(m)) return std::nullopt;  // unproved: the full cylinder cuts instead
+      if (!rounded_is_proper(m, side_triangles))
+        return std::nullopt;  // unproved: the full one cuts
     }
     if (signed_volume(m) < 0)  // as finish()
       for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);

@@ -161,9 +161,10 @@ std::vector<SolidMesh> connected_components(const SolidMesh& s) {
   return result;
 }
 
-Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const SolidMesh> cutters,
-                                        const BooleanEngine& engine,
-                                        const FractureOptions& options) {
+namespace {
+Result<std::vector<SolidMesh>> fracture_here(const SolidMesh& mesh, std::span<const SolidMesh> cutters,
+                                             const BooleanEngine& engine,
+                                             const FractureOptions& options) {
   if (options.check_input)
     if (auto r = check_solid(mesh, engine, "mesh"); !r) return r.error();
   const Box3 mesh_box = bounds(mesh);
@@ -265,6 +266,21 @@ Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const S
   for (auto& e : errors)
     if (e) return *e;
   return out;
+}
+
+}  // namespace
+
+// options.threads bounds everything, the engine's own TBB work included (the whole-mesh
+// self-intersection test of check_solid() runs on the caller's arena): 1 keeps it all on this
+// thread, n runs in an arena of n; 0 uses the caller's arena.
+Result<std::vector<SolidMesh>> fracture(const SolidMesh& mesh, std::span<const SolidMesh> cutters,
+                                        const BooleanEngine& engine,
+                                        const FractureOptions& options) {
+  if (options.threads == 0) return fracture_here(mesh, cutters, engine, options);
+  std::optional<Result<std::vector<SolidMesh>>> r;
+  tbb::task_arena arena(static_cast<int>(options.threads));
+  arena.execute([&] { r.emplace(fracture_here(mesh, cutters, engine, options)); });
+  return std::move(*r);
 }
 
 }  // namespace meshbits

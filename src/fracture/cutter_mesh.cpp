@@ -14,6 +14,7 @@
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
 #include "meshbits/fracture/marching_cubes.hpp"
+#include "cell_table.hpp"
 #include "volume_internal.hpp"
 
 namespace meshbits {
@@ -214,55 +215,24 @@ bool disjoint_pair_proper(const Vec3d* a, const Vec3d* b) {
   return false;
 }
 
-// Cell key -> dense id (open addressing; keys nonzero).
+// Cell key -> dense id, in order of first insertion.
 class CellIds {
  public:
-  explicit CellIds(size_t expected) {
-    size_t n = 64;
-    while (n < 2 * expected) n *= 2;
-    keys_.assign(n, 0);
-    ids_.assign(n, 0);
-  }
+  explicit CellIds(size_t expected) : table_(expected) {}
   uint32_t get_or_add(uint64_t key) {
-    size_t i = slot(key);
-    if (keys_[i] == 0) {
-      if (2 * (count_ + 1) > keys_.size()) {
-        grow();
-        i = slot(key);
-      }
-      keys_[i] = key;
-      ids_[i] = static_cast<uint32_t>(count_++);
-    }
-    return ids_[i];
+    bool added = false;
+    uint32_t& id = table_.at(key, &added);
+    if (added) id = static_cast<uint32_t>(table_.size() - 1);
+    return id;
   }
   uint32_t find(uint64_t key) const {  // UINT32_MAX when absent
-    const size_t i = slot(key);
-    return keys_[i] == 0 ? UINT32_MAX : ids_[i];
+    const uint32_t* id = table_.find(key);
+    return id ? *id : UINT32_MAX;
   }
-  size_t size() const { return count_; }
+  size_t size() const { return table_.size(); }
 
  private:
-  size_t slot(uint64_t key) const {
-    const size_t mask = keys_.size() - 1;
-    size_t i = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-    while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask;
-    return i;
-  }
-  void grow() {
-    std::vector<uint64_t> keys = std::move(keys_);
-    std::vector<uint32_t> ids = std::move(ids_);
-    keys_.assign(2 * keys.size(), 0);
-    ids_.assign(2 * keys.size(), 0);
-    for (size_t i = 0; i < keys.size(); ++i)
-      if (keys[i] != 0) {
-        const size_t j = slot(keys[i]);
-        keys_[j] = keys[i];
-        ids_[j] = ids[i];
-      }
-  }
-  std::vector<uint64_t> keys_;
-  std::vector<uint32_t> ids_;
-  size_t count_ = 0;
+  fracture_detail::CellTable<uint32_t> table_;
 };
 
 // True when the closed solid `m` (float32-rounded) is proved free of zero-area triangles and of

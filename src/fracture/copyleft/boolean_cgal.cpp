@@ -20,6 +20,7 @@
 #include <CGAL/Surface_mesh.h>
 
 #include "meshbits/fracture/boolean_cgal.hpp"
+#include "../cell_table.hpp"
 #include "raw_corefine.hpp"
 #include "split_self_intersections.hpp"
 
@@ -185,13 +186,43 @@ Result<SplitResult> cgal_split_surface(const SolidMesh& surface, const SolidMesh
   }
 }
 
+using FacePairs = std::vector<std::pair<uint32_t, uint32_t>>;
+
+// The intersecting pairs among the triangles t of `solid` with tested[t] != 0, tested as a mesh of
+// their own; appended to `pairs` as (smaller, larger) triangle indices (not sorted). False when
+// Surface_mesh cannot hold that subset of a manifold mesh (two fans meeting at a vertex, added in
+// an unlucky order): the caller then tests the whole mesh.
+bool subset_self_intersections(const SolidMesh& solid, const std::vector<uint8_t>& tested,
+                               FacePairs& pairs) {
+  SurfaceMesh sm;
+  std::vector<uint32_t> face_of, vertex_of(solid.vertex_count(), UINT32_MAX);
+  for (uint32_t t = 0; t < solid.triangle_count(); ++t) {
+    if (!tested[t]) continue;
+    VertexIndex v[3];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = solid.triangles[3 * size_t{t} + k];
+      if (vertex_of[i] == UINT32_MAX) {
+        const double* q = &solid.positions[3 * size_t{i}];
+        vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
+      }
+      v[k] = VertexIndex(vertex_of[i]);
+    }
+    if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face()) return false;
+    face_of.push_back(t);
+  }
+  std::vector<std::pair<FaceIndex, FaceIndex>> found;
+  PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
+  for (const auto& [fa, fb] : found) {
+    const uint32_t a = face_of[fa.idx()], b = face_of[fb.idx()];
+    pairs.emplace_back(std::min(a, b), std::max(a, b));
+  }
+  return true;
+}
+
 Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_self_intersections(
     const SolidMesh& solid, const PositionSet* fixed) {
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
   try {
-    std::vector<std::pair<FaceIndex, FaceIndex>> found;
-    std::vector<uint32_t> face_of;  // face of `sm` -> triangle of `solid`
-    SurfaceMesh sm;
     bool whole = fixed == nullptr;
     if (!whole) {
       // Suspects: faces with a vertex that is not fixed. Tested: suspects and every face whose box
@@ -267,40 +298,21 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_self_intersections(
             for (int64_t z = r[2]; z <= r[5] && !tested[t]; ++z)
               if (cells.count(key(x, y, z))) tested[t] = 1;
       }
-      std::vector<uint32_t> vertex_of(solid.vertex_count(), UINT32_MAX);
-      for (uint32_t t = 0; t < nt && !whole; ++t) {
-        if (!tested[t]) continue;
-        VertexIndex v[3];
-        for (int k = 0; k < 3; ++k) {
-          const uint32_t i = solid.triangles[3 * size_t{t} + k];
-          if (vertex_of[i] == UINT32_MAX) {
-            const double* q = &solid.positions[3 * size_t{i}];
-            vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
-          }
-          v[k] = VertexIndex(vertex_of[i]);
-        }
-        // A subset of a manifold mesh can still be one Surface_mesh cannot hold (two fans meeting
-        // at a vertex, added in an unlucky order): then test the whole mesh instead.
-        if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face()) whole = true;
-        face_of.push_back(t);
-      }
+      whole = !subset_self_intersections(solid, tested, pairs);
     }
     if (whole) {
-      sm.clear();
-      face_of.clear();
+      // On the threads of the caller's arena; the pairs are sorted and deduplicated below, so
+      // the result does not depend on it.
+      pairs.clear();
+      SurfaceMesh sm;
       if (!to_surface_mesh(solid, sm)) return invalid("mesh", "has a non-manifold edge", "repair the mesh");
-    }
-    // The whole mesh (fixed == nullptr): on the threads of the caller's arena; the pairs are
-    // sorted and deduplicated below, so the result does not depend on it.
-    if (fixed == nullptr)
+      std::vector<std::pair<FaceIndex, FaceIndex>> found;
       cgal_detail::split_self_intersections(sm, found);
-    else
-      PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
-    pairs.reserve(found.size());
-    for (const auto& [fa, fb] : found) {
-      uint32_t a = static_cast<uint32_t>(fa.idx()), b = static_cast<uint32_t>(fb.idx());
-      if (!face_of.empty()) a = face_of[a], b = face_of[b];
-      pairs.emplace_back(std::min(a, b), std::max(a, b));
+      pairs.reserve(found.size());
+      for (const auto& [fa, fb] : found) {
+        const auto a = static_cast<uint32_t>(fa.idx()), b = static_cast<uint32_t>(fb.idx());
+        pairs.emplace_back(std::min(a, b), std::max(a, b));
+      }
     }
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
@@ -310,40 +322,18 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_self_intersections(
   return pairs;
 }
 
-// Cell key -> bit mask, open addressing (keys are nonzero).
+// Cell key -> bit mask (0 when absent).
 class CellMasks {
  public:
-  explicit CellMasks(size_t expected) {
-    size_t n = 64;
-    while (n < 2 * expected) n *= 2;
-    keys_.assign(n, 0);
-    masks_.assign(n, 0);
+  explicit CellMasks(size_t expected) : table_(expected) {}
+  void add(uint64_t key, uint64_t bits) { table_.at(key) |= bits; }
+  uint64_t get(uint64_t key) const {
+    const uint64_t* bits = table_.find(key);
+    return bits ? *bits : 0;
   }
-  void add(uint64_t key, uint64_t bits) {
-    if (2 * (count_ + 1) > keys_.size()) grow();
-    size_t i = slot(key);
-    if (keys_[i] == 0) keys_[i] = key, ++count_;
-    masks_[i] |= bits;
-  }
-  uint64_t get(uint64_t key) const { return masks_[slot(key)]; }  // 0 when absent
 
  private:
-  size_t slot(uint64_t key) const {
-    const size_t mask = keys_.size() - 1;
-    size_t i = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-    while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask;
-    return i;
-  }
-  void grow() {
-    std::vector<uint64_t> keys = std::move(keys_), masks = std::move(masks_);
-    keys_.assign(2 * keys.size(), 0);
-    masks_.assign(2 * keys.size(), 0);
-    count_ = 0;
-    for (size_t i = 0; i < keys.size(); ++i)
-      if (keys[i] != 0) add(keys[i], masks[i]);
-  }
-  std::vector<uint64_t> keys_, masks_;
-  size_t count_ = 0;
+  fracture_detail::CellTable<uint64_t> table_;
 };
 
 // find_self_intersections_grouped(): every pair except two faces of one nonzero group. Faces are
@@ -446,31 +436,7 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersectio
     for (uint8_t x : tested) count += x;
     if (count == 0) return pairs;
     if (count == nt) return cgal_self_intersections(solid, nullptr);
-    SurfaceMesh sm;
-    std::vector<uint32_t> face_of, vertex_of(solid.vertex_count(), UINT32_MAX);
-    for (uint32_t t = 0; t < nt; ++t) {
-      if (!tested[t]) continue;
-      VertexIndex v[3];
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t i = solid.triangles[3 * size_t{t} + k];
-        if (vertex_of[i] == UINT32_MAX) {
-          const double* q = &solid.positions[3 * size_t{i}];
-          vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
-        }
-        v[k] = VertexIndex(vertex_of[i]);
-      }
-      // A subset of a manifold mesh that Surface_mesh cannot hold (two fans meeting at a vertex,
-      // added in an unlucky order): test the whole mesh instead.
-      if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face())
-        return cgal_self_intersections(solid, nullptr);
-      face_of.push_back(t);
-    }
-    std::vector<std::pair<FaceIndex, FaceIndex>> found;
-    PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
-    for (const auto& [fa, fb] : found) {
-      const uint32_t a = face_of[fa.idx()], b = face_of[fb.idx()];
-      pairs.emplace_back(std::min(a, b), std::max(a, b));
-    }
+    if (!subset_self_intersections(solid, tested, pairs)) return cgal_self_intersections(solid, nullptr);
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -213,6 +214,127 @@ bool disjoint_pair_proper(const Vec3d* a, const Vec3d* b) {
     for (int j = 0; j < 3; ++j)
       if (separates(cross(ea[i], eb[j]))) return true;
   return false;
+}
+
+// The sign of a x b - c x d (a 2D orientation from differences of projected points), or 0 when
+// rounding could change it: every input carries an absolute error of at most `e` (the projection's
+// and the subtraction's), the products and the difference round once more.
+int certified_sign(double a, double b, double c, double d, double e) {
+  constexpr double u = 0x1p-53;
+  const double det = a * b - c * d;
+  const double bound = (std::fabs(a) + std::fabs(b) + std::fabs(c) + std::fabs(d)) * e + 2 * e * e +
+                       4 * u * (std::fabs(a * b) + std::fabs(c * d));
+  return det > 2 * bound ? 1 : det < -2 * bound ? -1 : 0;
+}
+
+// A certificate that the first `sheet` triangles of `m` (a plane slab's sheet, a triangulated
+// disk) meet only in the vertices and edges they share: under the linear map p -> (e1 . p, e2 . p)
+// (e1, e2 spanning the plane normal to n), every one of them keeps one orientation and the
+// sheet's border maps to a simple closed polygon. Then the map is injective on the sheet (the
+// degree of a point inside the border polygon is 1, and each triangle covering it counts +1), so
+// two sheet triangles can only meet where their images do, in what they share. Every test is
+// error-bounded (certified_sign()); false when one cannot be proved or the border is not one loop
+// (the caller then proves the pairs one by one). O(sheet) plus O(L^2) for L border edges (L <= 4096).
+bool sheet_is_height_field(const SolidMesh& m, size_t sheet, const Vec3d& n) {
+  if (sheet == 0 || sheet > m.triangle_count()) return false;
+  const int k = std::fabs(n[0]) < std::fabs(n[1]) ? (std::fabs(n[0]) < std::fabs(n[2]) ? 0 : 2)
+                                                  : (std::fabs(n[1]) < std::fabs(n[2]) ? 1 : 2);
+  Vec3d helper{0, 0, 0};
+  helper[k] = 1;
+  Vec3d e1 = cross(n, helper);
+  e1 = mul(e1, 1 / norm(e1));
+  const Vec3d e2 = cross(n, e1);
+  const size_t nv = m.vertex_count();
+  std::vector<double> uv(2 * nv, 0);
+  std::vector<uint8_t> used(nv, 0);
+  double e = 0;  // the projection's error bound, the same for every coordinate
+  constexpr double u = 0x1p-53;
+  for (size_t t = 0; t < sheet; ++t)
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t v = m.triangles[3 * t + c];
+      if (used[v]) continue;
+      used[v] = 1;
+      const Vec3d p = m.vertex(v);
+      uv[2 * v] = dot(e1, p);
+      uv[2 * v + 1] = dot(e2, p);
+      for (const Vec3d& a : {e1, e2})
+        e = std::max(e, 4 * u * (std::fabs(a[0] * p[0]) + std::fabs(a[1] * p[1]) + std::fabs(a[2] * p[2])));
+    }
+  // Differences of two projected values: 2e, plus their own rounding (kept below by the
+  // magnitude term of certified_sign()); doubled once more for the subtraction itself.
+  const double de = 2 * e + 4 * u * e;
+  int orientation = 0;
+  for (size_t t = 0; t < sheet; ++t) {
+    const uint32_t* v = &m.triangles[3 * t];
+    const double a = uv[2 * v[1]] - uv[2 * v[0]], b = uv[2 * v[2] + 1] - uv[2 * v[0] + 1];
+    const double c = uv[2 * v[1] + 1] - uv[2 * v[0] + 1], d = uv[2 * v[2]] - uv[2 * v[0]];
+    const int sign = certified_sign(a, b, c, d, de + 2 * u * (std::fabs(a) + std::fabs(b) + std::fabs(c) + std::fabs(d)));
+    if (sign == 0 || (orientation != 0 && sign != orientation)) return false;
+    orientation = sign;
+  }
+  // The border: directed edges of the sheet whose reverse is not a sheet edge, one loop.
+  std::unordered_map<uint64_t, uint32_t> edges;  // (a << 32 | b) -> count
+  edges.reserve(3 * sheet);
+  auto key = [](uint32_t a, uint32_t b) { return uint64_t{a} << 32 | b; };
+  for (size_t t = 0; t < sheet; ++t)
+    for (int c = 0; c < 3; ++c) ++edges[key(m.triangles[3 * t + c], m.triangles[3 * t + (c + 1) % 3])];
+  std::unordered_map<uint32_t, uint32_t> next;
+  for (const auto& [ab, count] : edges) {
+    const auto a = static_cast<uint32_t>(ab >> 32), b = static_cast<uint32_t>(ab);
+    if (count != 1) return false;  // an edge used twice in one direction: not a disk
+    if (edges.count(key(b, a))) continue;
+    if (!next.emplace(a, b).second) return false;  // two border edges leave one vertex
+  }
+  if (next.size() < 3 || next.size() > 4096) return false;
+  std::vector<uint32_t> loop;
+  loop.reserve(next.size());
+  uint32_t at = next.begin()->first;
+  for (size_t i = 0; i < next.size(); ++i) {
+    loop.push_back(at);
+    const auto it = next.find(at);
+    if (it == next.end()) return false;
+    at = it->second;
+  }
+  if (at != loop[0]) return false;  // more than one loop
+  const size_t L = loop.size();
+  // A disk: V - E + F = 1 (E = (3F + L) / 2: interior edges counted from both sides).
+  size_t vertices = 0;
+  for (uint8_t x : used) vertices += x;
+  if (2 * (vertices + sheet) != 3 * sheet + L + 2) return false;
+  auto X = [&](size_t i) { return uv[2 * loop[i % L]]; };
+  auto Y = [&](size_t i) { return uv[2 * loop[i % L] + 1]; };
+  auto slack = [&](double a, double b, double c, double d) {
+    return de + 2 * u * (std::fabs(a) + std::fabs(b) + std::fabs(c) + std::fabs(d));
+  };
+  // Orientation of point j against edge i -> i + 1: certified sign or 0.
+  auto side = [&](size_t i, size_t j) {
+    const double a = X(i + 1) - X(i), b = Y(j) - Y(i), c = Y(i + 1) - Y(i), d = X(j) - X(i);
+    return certified_sign(a, b, c, d, slack(a, b, c, d));
+  };
+  for (size_t i = 0; i < L; ++i) {
+    // Consecutive edges i, i + 1 share a vertex; they overlap beyond it only folding back on one
+    // line: a certified turn, or a certified forward direction, excludes that.
+    const double ax = X(i + 1) - X(i), ay = Y(i + 1) - Y(i), bx = X(i + 2) - X(i + 1), by = Y(i + 2) - Y(i + 1);
+    const bool turns = side(i, i + 2) != 0;
+    const double forward = ax * bx + ay * by;
+    const double forward_bound = (std::fabs(ax) + std::fabs(ay) + std::fabs(bx) + std::fabs(by)) * slack(ax, ay, bx, by) * 2 +
+                                 4 * u * (std::fabs(ax * bx) + std::fabs(ay * by));
+    if (!turns && !(forward > 2 * forward_bound)) return false;
+    // Edges that share no vertex: separated boxes (with the error), or a certified separating
+    // line (one edge's two ends strictly on one side of the other's line).
+    for (size_t j = i + 2; j < L; ++j) {
+      if ((j + 1) % L == i) continue;  // the edge before i: adjacent
+      const double lo1x = std::min(X(i), X(i + 1)), hi1x = std::max(X(i), X(i + 1));
+      const double lo1y = std::min(Y(i), Y(i + 1)), hi1y = std::max(Y(i), Y(i + 1));
+      const double lo2x = std::min(X(j), X(j + 1)), hi2x = std::max(X(j), X(j + 1));
+      const double lo2y = std::min(Y(j), Y(j + 1)), hi2y = std::max(Y(j), Y(j + 1));
+      if (hi1x + 2 * e < lo2x || hi2x + 2 * e < lo1x || hi1y + 2 * e < lo2y || hi2y + 2 * e < lo1y) continue;
+      const int s1 = side(i, j), s2 = side(i, j + 1), s3 = side(j, i), s4 = side(j, i + 1);
+      if ((s1 != 0 && s1 == s2) || (s3 != 0 && s3 == s4)) continue;
+      return false;
+    }
+  }
+  return true;
 }
 
 // Cell key -> dense id, in order of first insertion.
@@ -708,7 +830,11 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   // what it builds the same way.
   SolidMesh rounded = m;
   round_positions(rounded);
-  const bool use_rounded = plane.round_to_float && rounded_is_proper(rounded);
+  // The sheet's pairs among themselves by the height-field certificate (one orientation test per
+  // triangle and the border), every other pair one by one.
+  const size_t sheet_pairs_known =
+      sheet_is_height_field(rounded, static_cast<size_t>(sheet_triangles), n) ? static_cast<size_t>(sheet_triangles) : 0;
+  const bool use_rounded = plane.round_to_float && rounded_is_proper(rounded, sheet_pairs_known);
   if (use_rounded) m = std::move(rounded);
   if (slab) {
     slab->flipped = signed_volume(m) < 0;

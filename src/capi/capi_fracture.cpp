@@ -19,17 +19,6 @@ using namespace meshbits;
 using namespace meshbits::capi;
 
 namespace meshbits::capi {
-namespace {
-
-// decode_fracture()'s fragment names: "fragment_" + the index, zero-padded to at least 3 digits
-// (more when count - 1 has more).
-std::string fragment_name(size_t i, size_t count) {
-  const std::string last = std::to_string(count == 0 ? 0 : count - 1), number = std::to_string(i);
-  const size_t digits = std::max<size_t>(3, last.size());
-  return std::string("fragment_").append(digits - std::min(number.size(), digits), '0').append(number);
-}
-
-}  // namespace
 
 mb_status surface_attributes(const char* function, const mb_surface* surface,
                              size_t triangle_count, SurfaceAttributes& out) {
@@ -154,48 +143,27 @@ mb_status mb_transfer_fragment_attributes(const float* positions, size_t vertex_
     if (fragment_count > 0 && !fragments) return invalid(fn, "fragments is NULL");
     SurfaceAttributes attributes;
     if (mb_status s = surface_attributes(fn, surface, triangle_count, attributes)) return s;
-    auto out = std::make_unique<mb_fragments>();
-    out->fragments.resize(fragment_count);
+    std::vector<FragmentMesh> pieces(fragment_count);
     for (size_t i = 0; i < fragment_count; ++i) {
       const mb_fragment_input& in = fragments[i];
       const std::string at = "fragments[" + std::to_string(i) + "]";
       if (mb_status s = check_positions(fn, in.positions, in.vertex_count)) return s;
       if (mb_status s = check_triangles(fn, in.triangles, in.triangle_count)) return s;
       if (!in.interior && in.triangle_count > 0) return invalid(fn, at + ".interior is NULL");
-      FragmentMesh& f = out->fragments[i];
-      f.name = fragment_name(i, fragment_count);
+      FragmentMesh& f = pieces[i];
       f.positions.assign(in.positions, in.positions + 3 * in.vertex_count);
       f.triangles.assign(in.triangles, in.triangles + 3 * in.triangle_count);
       f.interior.assign(in.interior, in.interior + in.triangle_count);
-      for (uint32_t v : f.triangles)
-        if (v >= in.vertex_count)
-          return invalid(fn, at + ": vertex index " + std::to_string(v) + " out of range");
       for (uint8_t& flag : f.interior) flag = flag != 0;
     }
-    const std::span<const float> mesh = position_span(positions, vertex_count);
-    const std::span<const uint32_t> tris{triangles, triangle_count * 3};
-    Result<Recipe> recipe = decode_fracture_recipe(mesh, name_arg(name));
-    if (!recipe) return fail(recipe.error());
-    Result<RecipeCutters> cutters = decode_cutters(mesh, tris, name_arg(name));
-    if (!cutters) return fail(cutters.error());
-    Result<FragmentAttributeTransfer> transfer =
-        FragmentAttributeTransfer::make(mesh, tris, attributes, *recipe, *cutters);
-    if (!transfer) return fail(transfer.error());
-    if (Result<void> ok = transfer->apply(out->fragments); !ok) return fail(ok.error());
-    // Volumes from the input mesh's box centre (the origin decode_fracture() uses).
-    Box3 box;
-    for (uint32_t v : tris)
-      box.extend(Vec3d{mesh[3 * size_t{v}], mesh[3 * size_t{v} + 1], mesh[3 * size_t{v} + 2]});
-    const Vec3d origin = box.center();
-    auto volume_of = [&](std::span<const float> p, std::span<const uint32_t> t) {
-      SolidMesh s;
-      s.positions.assign(p.begin(), p.end());
-      s.triangles.assign(t.begin(), t.end());
-      return signed_volume(s, origin);
-    };
-    out->input_volume = volume_of(mesh, tris);
-    for (const FragmentMesh& f : out->fragments)
-      out->volumes.push_back(volume_of(f.positions, f.triangles));
+    Result<TransferredFragments> r = transfer_fragment_attributes(
+        position_span(positions, vertex_count), {triangles, triangle_count * 3}, attributes,
+        std::move(pieces), name_arg(name));
+    if (!r) return fail(r.error());
+    auto out = std::make_unique<mb_fragments>();
+    out->fragments = std::move(r->fragments);
+    out->volumes = std::move(r->volumes);
+    out->input_volume = r->input_volume;
     *out_fragments = out.release();
     return MB_STATUS_OK;
   });

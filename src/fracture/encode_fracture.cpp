@@ -146,7 +146,7 @@ ExplodeDirection explode_direction(const SolidMesh& m) {
   return d;
 }
 
-std::string fragment_name(size_t i, size_t count) {
+std::string padded_name(size_t i, size_t count) {
   const size_t digits = std::max<size_t>(3, std::to_string(count == 0 ? 0 : count - 1).size());
   const std::string number = std::to_string(i);
   std::string name = "fragment_";
@@ -455,7 +455,7 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
   for (size_t i = 0; i < fragments.size(); ++i) {
     const SolidMesh& f = fragments[i];
     FragmentMesh& fm = out.fragments[i];
-    fm.name = fragment_name(i, fragments.size());
+    fm.name = padded_name(i, fragments.size());
     fm.positions = float_positions(f);
     fm.triangles = f.triangles;
     fm.interior = interior_flags(f);
@@ -486,6 +486,43 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
     out.ms.attributes = ms_since(ta);
   }
   out.ms.convert = ms_since(t0);
+  return out;
+}
+
+std::string fragment_name(size_t i, size_t count) { return padded_name(i, count); }
+
+Result<TransferredFragments> transfer_fragment_attributes(
+    std::span<const float> positions, std::span<const uint32_t> triangles,
+    const SurfaceAttributes& attributes, std::vector<FragmentMesh> fragments, std::string_view name,
+    const RecipeCutterOptions& cutter_options) {
+  Result<FoundRecipe> found = find_and_decode(positions, name, Failing(nullptr));
+  if (!found) return found.error();
+  if (Result<void> ok = check_arrays(positions, triangles); !ok) return ok.error();
+  const SolidMesh solid = solid_of(positions, triangles);
+  Result<RecipeCutters> cutters = make_recipe_cutters(found->recipe, solid, cutter_options);
+  if (!cutters) return cutters.error();
+  Result<FragmentAttributeTransfer> transfer =
+      FragmentAttributeTransfer::make(positions, triangles, attributes, found->recipe, *cutters);
+  if (!transfer) return transfer.error();
+  TransferredFragments out;
+  for (size_t i = 0; i < fragments.size(); ++i) {
+    FragmentMesh& f = fragments[i];
+    f.name = padded_name(i, fragments.size());
+    f.offset = {0, 0, 0};
+    f.attributes.clear();
+    f.materials.clear();
+  }
+  if (Result<void> ok = transfer->apply(fragments); !ok) return ok.error();
+  const Vec3d origin = bounds(solid).center();
+  centroid(solid, origin, out.input_volume);
+  out.volumes.assign(fragments.size(), 0);
+  for (size_t i = 0; i < fragments.size(); ++i) {
+    SolidMesh s;
+    s.positions.assign(fragments[i].positions.begin(), fragments[i].positions.end());
+    s.triangles = fragments[i].triangles;
+    centroid(s, origin, out.volumes[i]);
+  }
+  out.fragments = std::move(fragments);
   return out;
 }
 

@@ -226,4 +226,30 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
                                         const DecodeFractureOptions& options = {},
                                         FractureFailure* failure = nullptr);
 
+// decode_fracture()'s fragment names: "fragment_" + i, zero-padded to at least 3 digits (more when
+// count - 1 has more).
+std::string fragment_name(size_t i, size_t count);
+
+// Fragments a host cut with its own boolean engine from decode_cutters(positions, triangles, name,
+// cutter_options), given the input surface's `attributes` (indexed like `triangles`,
+// validate_surface_attributes()): what decode_fracture() with DecodeFractureOptions::attributes
+// gives, for these fragments. Each fragment: positions and triangles in the mesh's coordinates,
+// `interior` = 1 for faces a cutter made (its name, offset and any attributes are replaced).
+// Returned in the same order, named fragment_name(), with FragmentAttributeTransfer::apply()'s
+// attributes, materials and split vertices (fragment_attributes.hpp: each surface face must lie
+// within one input triangle, as corefinement output does); `volumes` signed, from the mesh box's
+// centre like `input_volume` (DecodedFracture's). One locate and recipe decode; no engine.
+// Errors: decode_cutters()'s, validate_surface_attributes()'s, apply()'s (kInvalidArgument for an
+// index out of range or interior flags of the wrong size). Cost: O(n log n) + the cutters + O(t log
+// t) per fragment of t triangles.
+struct TransferredFragments {
+  std::vector<FragmentMesh> fragments;
+  std::vector<double> volumes;
+  double input_volume = 0;
+};
+Result<TransferredFragments> transfer_fragment_attributes(
+    std::span<const float> positions, std::span<const uint32_t> triangles,
+    const SurfaceAttributes& attributes, std::vector<FragmentMesh> fragments,
+    std::string_view name = {}, const RecipeCutterOptions& cutter_options = {});
+
 }  // namespace meshbits

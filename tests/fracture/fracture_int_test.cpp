@@ -594,6 +594,28 @@ TEST(RecipeFragments, LocalizedSelfIntersectionTestAgreesWithTheFullOne) {
   // mesh or one cutter): on the example recipes, cut without snapping or repair so that some
   // fragments do intersect themselves, it must find exactly the pairs of the full test.
   size_t pieces = 0, intersecting = 0, skipped = 0;
+  // Fractures `mesh` raw and compares the two tests on every fragment.
+  auto compare = [&](const SolidMesh& mesh, const RecipeCutters& cutters) {
+    FractureOptions raw;
+    raw.snap_length = -1;
+    raw.repair_self_intersections = false;
+    raw.crops = cutters.crops;
+    auto fragments = fracture_with_recipe_cutters(mesh, cutters, cgal, raw);
+    ASSERT_TRUE(fragments.ok()) << fragments.error().message;
+    std::vector<const SolidMesh*> solids{&mesh};
+    for (const SolidMesh& c : cutters.solids) solids.push_back(&c);
+    const SourceTriangles sources(solids);
+    for (const SolidMesh& f : *fragments) {
+      const std::vector<uint32_t> groups = sources.groups(f);
+      auto full = cgal.find_self_intersections(f);
+      auto local = cgal.find_self_intersections_grouped(f, groups);
+      ASSERT_TRUE(full.ok() && local.ok());
+      EXPECT_EQ(*local, *full);
+      ++pieces;
+      intersecting += !full->empty();
+      for (uint32_t g : groups) skipped += g != 0;
+    }
+  };
   for (const fs::path& path : testing::example_recipes()) {
     const std::string name = path.stem().string();
     if (name == "rock_volume" || name == "bulb_8_fragments")
@@ -606,25 +628,7 @@ TEST(RecipeFragments, LocalizedSelfIntersectionTestAgreesWithTheFullOne) {
     const SolidMesh mesh = solid_from_mesh(file->mesh());
     auto cutters = make_recipe_cutters(*recipe, mesh);
     ASSERT_TRUE(cutters.ok()) << cutters.error().message;
-    FractureOptions raw;
-    raw.snap_length = -1;
-    raw.repair_self_intersections = false;
-    raw.crops = cutters->crops;
-    auto fragments = fracture_with_recipe_cutters(mesh, *cutters, cgal, raw);
-    ASSERT_TRUE(fragments.ok()) << fragments.error().message;
-    std::vector<const SolidMesh*> solids{&mesh};
-    for (const SolidMesh& c : cutters->solids) solids.push_back(&c);
-    const SourceTriangles sources(solids);
-    for (const SolidMesh& f : *fragments) {
-      const std::vector<uint32_t> groups = sources.groups(f);
-      auto full = cgal.find_self_intersections(f);
-      auto local = cgal.find_self_intersections_grouped(f, groups);
-      ASSERT_TRUE(full.ok() && local.ok());
-      EXPECT_EQ(*local, *full);
-      ++pieces;
-      intersecting += !full->empty();
-      for (uint32_t g : groups) skipped += g != 0;
-    }
+    compare(mesh, *cutters);
   }
   // Random crack recipes on a 16x16 cube, which do leave self-intersections without snapping.
   const SolidMesh cube = solid_from_mesh(gen::cube(16));
@@ -633,25 +637,7 @@ TEST(RecipeFragments, LocalizedSelfIntersectionTestAgreesWithTheFullOne) {
     const Recipe recipe = parse_ok(random_crack_recipe(seed));
     auto cutters = make_recipe_cutters(recipe, cube);
     ASSERT_TRUE(cutters.ok()) << cutters.error().message;
-    FractureOptions raw;
-    raw.snap_length = -1;
-    raw.repair_self_intersections = false;
-    raw.crops = cutters->crops;
-    auto fragments = fracture_with_recipe_cutters(cube, *cutters, cgal, raw);
-    ASSERT_TRUE(fragments.ok()) << fragments.error().message;
-    std::vector<const SolidMesh*> solids{&cube};
-    for (const SolidMesh& c : cutters->solids) solids.push_back(&c);
-    const SourceTriangles sources(solids);
-    for (const SolidMesh& f : *fragments) {
-      const std::vector<uint32_t> groups = sources.groups(f);
-      auto full = cgal.find_self_intersections(f);
-      auto local = cgal.find_self_intersections_grouped(f, groups);
-      ASSERT_TRUE(full.ok() && local.ok());
-      EXPECT_EQ(*local, *full);
-      ++pieces;
-      intersecting += !full->empty();
-      for (uint32_t g : groups) skipped += g != 0;
-    }
+    compare(cube, *cutters);
   }
   std::printf(
       "  %zu fragments, %zu intersect themselves unrepaired; %zu faces are source triangles\n",

@@ -527,19 +527,23 @@ export function fractureMesh(mesh, options = {}) {
       return fromMesh;
     });
     // With UVs: the native transfer gives the cut faces' corners their TEXCOORD_0 in mesh units (a
-    // function of the position and of the cutter; its outside-face values are not used: manifold
-    // merges coplanar triangles into faces that span several input triangles, which the transfer,
-    // made for corefinement output, does not interpolate across).
-    let transferred = null;
+    // function of the position and of the cutter). Outside faces come from manifold's properties:
+    // manifold merges coplanar triangles into faces that span several input triangles, which the
+    // transfer, made for corefinement output, does not interpolate across).
+    let transferred = null, cutFaces = null;
     if (withUv) {
       const t1 = now();
+      // Only the cut faces are passed (their UVs need no lookup of the mesh's triangles); the
+      // transfer keeps their order, so cut face c of a fragment is cutFaces[i][c].
+      cutFaces = fromMeshOf.map((fromMesh) => { const c = []; fromMesh.forEach((x, t) => { if (!x) c.push(t); }); return c; });
       transferred = p.fragmentAttributes(source.triangles, { attributes: [] },
         meshes.map((m, i) => {
           const np = m.numProp, nv = m.vertProperties.length / np;
           const xyz = new Float32Array(3 * nv);
           for (let v = 0; v < nv; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = m.vertProperties[v * np + k];
-          const interior = fromMeshOf[i].map((x) => 1 - x);
-          return { positions: xyz, indices: Uint32Array.from(m.triVerts), interior };
+          const indices = new Uint32Array(3 * cutFaces[i].length);
+          cutFaces[i].forEach((t, c) => indices.set(m.triVerts.subarray(3 * t, 3 * t + 3), 3 * c));
+          return { positions: xyz, indices, interior: new Uint8Array(cutFaces[i].length).fill(1) };
         }), name);
       msUv = now() - t1;
     }
@@ -597,6 +601,8 @@ export function fractureMesh(mesh, options = {}) {
       if (transferred) {
         const t = transferred[i];
         const uvs = t.attributes.find((a) => a.name === 'TEXCOORD_0').values;
+        const cutIndex = new Int32Array(nt).fill(-1);  // triangle -> its place among the cut faces
+        cutFaces[i].forEach((tri, c) => { cutIndex[tri] = c; });
         const uv = new Float32Array(nt * 6);
         order.forEach((tri, slot) => {
           for (let k = 0; k < 3; ++k) {
@@ -606,7 +612,7 @@ export function fractureMesh(mesh, options = {}) {
               uv[6 * slot + 2 * k + 1] = m.vertProperties[base + 8];
               continue;
             }
-            const v = t.indices[3 * tri + k];  // the transfer keeps triangles and corners in order
+            const v = t.indices[3 * cutIndex[tri] + k];  // the transfer keeps faces and corners in order
             uv[6 * slot + 2 * k] = uvs[2 * v];
             uv[6 * slot + 2 * k + 1] = uvs[2 * v + 1];
           }

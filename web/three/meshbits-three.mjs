@@ -300,41 +300,79 @@ function boxOf(pos) {
 const overlaps = (a, b) =>
   a.min[0] <= b.max[0] && b.min[0] <= a.max[0] && a.min[1] <= b.max[1] && b.min[1] <= a.max[1] && a.min[2] <= b.max[2] && b.min[2] <= a.max[2];
 
+// The drawn mesh's vertex attributes that fragments carry, in property order (docs/web.md,
+// "Attributes"): `tangent`, the texture coordinates (`uv`, `uv1`, `uv2`, `uv3`, then
+// `texcoord_n` by n: GLTFLoader's names for TEXCOORD_n), the colours (`color`, then `color_n`
+// by n), then every other attribute by name (custom `_name` attributes). Not in the list:
+// `position`, `normal` and 'meshbitsAO' (properties of their own), `skinIndex`/`skinWeight`, and
+// attributes of more than 4 components. Values are read with getX()..getW(): normalized integer
+// accessors come out de-normalized, plain integers as their value (as the C++ reader does).
+// Returns [{ name, size, kind: 'tangent'|'texcoord'|'color'|'other', attribute, offset }].
+function carriedAttributes(geometry) {
+  const kindOf = (name) =>
+    name === 'tangent' ? 'tangent' : /^(uv\d*|texcoord_\d+)$/.test(name) ? 'texcoord' : /^color(_\d+)?$/.test(name) ? 'color' : 'other';
+  const rank = { tangent: 0, texcoord: 1, color: 2, other: 3 };
+  const number = (name) => { const m = /(\d+)$/.exec(name); return m ? Number(m[1]) : 0; };
+  const list = [];
+  for (const [name, attribute] of Object.entries(geometry.attributes)) {
+    if (name === 'position' || name === 'normal' || name === AO_ATTRIBUTE || name === 'skinIndex' || name === 'skinWeight') continue;
+    const size = attribute.itemSize;
+    if (!(size >= 1 && size <= 4)) continue;
+    list.push({ name, size, kind: kindOf(name), attribute, offset: 0 });
+  }
+  list.sort((a, b) => rank[a.kind] - rank[b.kind] ||
+    (a.kind === 'texcoord' || a.kind === 'color' ? number(a.name) - number(b.name) : 0) || (a.name < b.name ? -1 : a.name > b.name ? 1 : 0));
+  let offset = 7;
+  for (const c of list) { c.offset = offset; offset += c.size; }
+  return list;
+}
+
 // The file's solid for manifold-3d: vertices welded by bit-identical position (as the C++
-// solid_from_mesh() does), carrying the drawn mesh's normal and AO as properties where it has
-// them. Returns { mesh: manifold Mesh options, box, origin }.
-function solidOf(source, drawn, vertexOf) {
+// solid_from_mesh() does), carrying the drawn mesh's vertex attributes as properties.
+// Properties per reservoir vertex: x y z, nx ny nz, ao, then the `channels` of
+// carriedAttributes() at their offsets. The drawn mesh's vertex i is reservoir vertex
+// vertexOf[i], one to one (a reservoir vertex is one stored element of one accessor), so vertices
+// that a UV seam or a hard edge splits in the file are separate property vertices here, welded
+// into one topological vertex by the merge vectors only: manifold interpolates each triangle's
+// own corners, and the seam stays split on the fragments. Vertices of the file's other
+// primitives (not drawn by this mesh) get normal 0 (the face normal is used), ao 1, tangent 0
+// (a perpendicular of the normal is used), colours 1, everything else 0. manifold-3d
+// interpolates all of them onto the vertices a cut makes on the mesh's faces.
+// Returns { mesh: manifold Mesh options, box }.
+function solidOf(source, drawn, vertexOf, channels) {
   const { positions, triangles } = source;
   const n = positions.length / 3;
   const normal = drawn.geometry.attributes.normal;
   const ao = drawn.geometry.attributes[AO_ATTRIBUTE];
-  const uv = drawn.geometry.attributes.uv;
-  // Properties per reservoir vertex: x y z nx ny nz ao [u v] (normal, ao and uv of the drawn
-  // mesh's vertex where it has one; other primitives get their face normals later, ao 1, uv 0).
-  // manifold-3d interpolates them onto the vertices a cut makes on the mesh's faces.
-  const numProp = uv ? 9 : 7;
+  const numProp = 7 + channels.reduce((s, c) => s + c.size, 0);
   const props = new Float32Array(n * numProp);
   const u32 = new Uint32Array(positions.buffer, positions.byteOffset, positions.length);
+  const colors = channels.filter((c) => c.kind === 'color');
   for (let i = 0; i < n; ++i) {
-    props[i * numProp] = positions[3 * i];
-    props[i * numProp + 1] = positions[3 * i + 1];
-    props[i * numProp + 2] = positions[3 * i + 2];
-    props[i * numProp + 6] = 1;
+    const at = i * numProp;
+    props[at] = positions[3 * i];
+    props[at + 1] = positions[3 * i + 1];
+    props[at + 2] = positions[3 * i + 2];
+    props[at + 6] = 1;
+    for (const c of colors) props.fill(1, at + c.offset, at + c.offset + c.size);
   }
-  if (vertexOf)
+  const get = ['getX', 'getY', 'getZ', 'getW'];
+  if (vertexOf) {
     for (let i = 0; i < vertexOf.length; ++i) {
-      const r = vertexOf[i];
+      const at = vertexOf[i] * numProp;
       if (normal) {
-        props[r * numProp + 3] = normal.getX(i);
-        props[r * numProp + 4] = normal.getY(i);
-        props[r * numProp + 5] = normal.getZ(i);
+        props[at + 3] = normal.getX(i);
+        props[at + 4] = normal.getY(i);
+        props[at + 5] = normal.getZ(i);
       }
-      if (ao) props[r * numProp + 6] = ao.getX(i);
-      if (uv) {
-        props[r * numProp + 7] = uv.getX(i);
-        props[r * numProp + 8] = uv.getY(i);
-      }
+      if (ao) props[at + 6] = ao.getX(i);
     }
+    for (const c of channels)
+      for (let k = 0; k < c.size; ++k) {
+        const read = get[k];
+        for (let i = 0; i < vertexOf.length; ++i) props[vertexOf[i] * numProp + c.offset + k] = c.attribute[read](i);
+      }
+  }
   // Weld: first vertex with the same (x, y, z) bits; only vertices used by a triangle.
   const first = new Map();
   const from = [], to = [];
@@ -352,6 +390,25 @@ function solidOf(source, drawn, vertexOf) {
     mesh: { numProp, vertProperties: props, triVerts: triangles, mergeFromVert: Uint32Array.from(from), mergeToVert: Uint32Array.from(to) },
     box,
   };
+}
+
+// Writes a tangent at o[at..at+3]: (x, y, z) made unit (first made perpendicular to the unit normal
+// n when `orthogonal`), a unit perpendicular of n when that leaves no direction, and w = -1 when
+// the given w is negative, else +1 (the handedness, never interpolated towards 0).
+function tangentInto(o, at, x, y, z, w, nx, ny, nz, orthogonal) {
+  if (orthogonal) {
+    const d = x * nx + y * ny + z * nz;
+    x -= d * nx; y -= d * ny; z -= d * nz;
+  }
+  let l = Math.hypot(x, y, z);
+  if (!(l > 1e-12)) {  // n x (the axis least along n)
+    const ax = Math.abs(nx), ay = Math.abs(ny), az = Math.abs(nz);
+    const ex = ax <= ay && ax <= az ? 1 : 0, ey = ex === 0 && ay <= az ? 1 : 0, ez = 1 - ex - ey;
+    x = ny * ez - nz * ey; y = nz * ex - nx * ez; z = nx * ey - ny * ex;
+    l = Math.hypot(x, y, z) || 1;
+    if (!(Math.hypot(nx, ny, nz) > 0)) { x = 1; y = 0; z = 0; l = 1; }
+  }
+  o[at] = x / l; o[at + 1] = y / l; o[at + 2] = z / l; o[at + 3] = w < 0 ? -1 : 1;
 }
 
 // Closed check of a manifold-3d output mesh: with the merge vectors applied, every directed edge
@@ -394,22 +451,30 @@ function isClosed(m) {
 // Options: meshbits (required), manifold (required: the manifold-3d module after setup()),
 // name (fracture record; default 'fracture' or the only one), interiorMaterial (default a rough
 // stone-coloured MeshStandardMaterial), material (outside faces; default the mesh's),
-// explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0).
+// explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0),
+// restPose (default false: a skinned or morphed mesh throws; true: its rest pose is broken into
+// static pieces, without joints, weights or morph targets).
 // Returns a THREE.Group (the mesh's transform copied) of one Mesh per fragment; each fragment's
-// geometry (non-indexed) has groups 0 = outside faces (normals and AO of the mesh interpolated),
-// 1 = cut faces (normals smooth within a cut surface, AO 1); when the mesh has a 'uv' attribute,
-// every fragment has one too: the mesh's UVs interpolated by manifold on outside faces (other
-// primitives of the file count as UV (0, 0)), and on cut faces the native interior mapping in
-// mesh units (p.fragmentAttributes(), docs/fragments.md); fragment.userData = { volume,
-// centroid, direction (unit vector from the mesh's centroid, for explode animations), closed,
-// triangles, outsideTriangles }. group.userData.meshbits = { record,
-// inputVolume, volumes, ms: { cutters, fracture, build, uv (the UV transfer, inside build) } }.
+// geometry (non-indexed) has groups 0 = outside faces, 1 = cut faces, and every vertex attribute
+// of the mesh (carriedAttributes(): normal, tangent, every uv set, colours, custom ones; float32,
+// not normalized) plus 'meshbitsAO'. Outside faces: the mesh's values interpolated by manifold
+// (unit vectors renormalised, tangent w = +-1; seams and hard edges split as in the mesh). Cut
+// faces: normals smooth within a cut surface, every uv set the native interior mapping in mesh
+// units and the tangent along its u (p.fragmentAttributes(), docs/fragments.md), colours white,
+// AO 1, other attributes 0. fragment.userData = { volume, centroid, direction (unit vector from
+// the mesh's centroid, for explode animations), closed, triangles, outsideTriangles }.
+// group.userData.meshbits = { record, inputVolume, volumes, attributes (the carried names, in
+// property order), ms: { cutters, fracture, build, uv (the attribute transfer, inside build) } }.
 // Errors: throws MeshbitsError from the decode (no fracture record, a damaged one), and Error for
 // a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes).
 export function fractureMesh(mesh, options = {}) {
-  const { meshbits, manifold, name, interiorMaterial, explode = 0 } = options;
+  const { meshbits, manifold, name, interiorMaterial, explode = 0, restPose = false } = options;
   const info = mesh && mesh.userData && mesh.userData.meshbits;
   if (!info) throw new Error('fractureMesh: this mesh has no meshbits payload (run applyMeshbits first)');
+  const morph = mesh.geometry.morphAttributes || {};
+  const morphed = Object.keys(morph).some((k) => morph[k] && morph[k].length > 0);
+  if ((mesh.isSkinnedMesh || morphed) && !restPose)
+    throw new Error(`fractureMesh: this mesh ${mesh.isSkinnedMesh ? 'is skinned' : 'has morph targets'}: the fracture cuts the rest pose, and the pieces would not follow the ${mesh.isSkinnedMesh ? 'skeleton' : 'morph targets'} (pass { restPose: true } to break the rest pose into static pieces, or bake the pose into a static mesh first)`);
   if (!meshbits || !manifold || !manifold.Manifold) throw new TypeError('fractureMesh: pass { meshbits, manifold } (manifold: the manifold-3d module after setup())');
   const { Manifold } = manifold;
   const source = info.source;
@@ -430,7 +495,8 @@ export function fractureMesh(mesh, options = {}) {
   let msUv = 0;
 
   t0 = now();
-  const solid = solidOf(source, mesh, info.vertexOf);
+  const channels = carriedAttributes(mesh.geometry);
+  const solid = solidOf(source, mesh, info.vertexOf, channels);
   const origin = [0, 1, 2].map((k) => (solid.box.min[k] + solid.box.max[k]) / 2);
   const owned = [];  // every manifold object made here, deleted at the end
   const keep = (m) => { owned.push(m); return m; };
@@ -477,9 +543,11 @@ export function fractureMesh(mesh, options = {}) {
     return false;
   };
   const boxOfManifold = (m) => { const b = m.boundingBox(); return { min: [...b.min], max: [...b.max] }; };
-  // UVs: outside faces take the drawn mesh's 'uv' through manifold's vertex properties (solidOf);
-  // cut faces get the native interior mapping (p.fragmentAttributes(), docs/fragments.md).
-  const withUv = Boolean(mesh.geometry.attributes.uv);
+  // Attributes: outside faces take the drawn mesh's through manifold's vertex properties
+  // (solidOf); cut faces' uv sets and tangents come from the native interior mapping
+  // (p.fragmentAttributes(), docs/fragments.md).
+  const hasTangent = channels.some((c) => c.kind === 'tangent');
+  const needsTransfer = hasTangent || channels.some((c) => c.kind === 'texcoord');
 
   // fragments.cpp Fracturer::run / run_all, sequential.
   const out = [];
@@ -526,17 +594,21 @@ export function fractureMesh(mesh, options = {}) {
         if (m.runOriginalID[r] === meshID) fromMesh.fill(1, m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
       return fromMesh;
     });
-    // With UVs: the native transfer gives the cut faces' corners their TEXCOORD_0 in mesh units (a
-    // function of the position and of the cutter). Outside faces come from manifold's properties:
-    // manifold merges coplanar triangles into faces that span several input triangles, which the
-    // transfer, made for corefinement output, does not interpolate across).
+    // Cut faces' texture coordinates (every uv set: the same mapping) and tangents come from the
+    // native transfer (p.fragmentAttributes(), docs/fragments.md "Interior faces"): the interior
+    // mapping in mesh units, a function of the position and of the cutter, and the direction of
+    // increasing u as tangent. Outside faces come from manifold's properties: manifold merges
+    // coplanar triangles into faces that span several input triangles, which the transfer, made
+    // for corefinement output, does not interpolate across.
     let transferred = null, cutFaces = null;
-    if (withUv) {
+    if (needsTransfer) {
       const t1 = now();
-      // Only the cut faces are passed (their UVs need no lookup of the mesh's triangles); the
-      // transfer keeps their order, so cut face c of a fragment is cutFaces[i][c].
+      // Only the cut faces are passed (their values need no lookup of the mesh's triangles); the
+      // transfer keeps their order, so cut face c of a fragment is cutFaces[i][c]. The TANGENT
+      // channel is there only to get the cut faces' tangents: its surface values are never read.
       cutFaces = fromMeshOf.map((fromMesh) => { const c = []; fromMesh.forEach((x, t) => { if (!x) c.push(t); }); return c; });
-      transferred = p.fragmentAttributes(source.triangles, { attributes: [] },
+      const surface = hasTangent ? [{ name: 'TANGENT', components: 4, values: new Float32Array(4 * source.triangles.length) }] : [];
+      transferred = p.fragmentAttributes(source.triangles, { attributes: surface },
         meshes.map((m, i) => {
           const np = m.numProp, nv = m.vertProperties.length / np;
           const xyz = new Float32Array(3 * nv);
@@ -547,79 +619,94 @@ export function fractureMesh(mesh, options = {}) {
         }), name);
       msUv = now() - t1;
     }
+    const kinds = channels.map((c) => ({ tangent: 0, texcoord: 1, color: 2, other: 3 })[c.kind]);
     out.forEach((piece, i) => {
       const m = meshes[i];
-      const np = m.numProp;
-      const nt = m.triVerts.length / 3;
-      const xyz = new Float32Array((m.vertProperties.length / np) * 3);
-      for (let v = 0; v < xyz.length / 3; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = m.vertProperties[v * np + k];
-      const { volume, centroid } = volumeAndCentroid(xyz, m.triVerts, origin);
+      const np = m.numProp, P = m.vertProperties, T = m.triVerts;
+      const nv = P.length / np, nt = T.length / 3;
+      const xyz = new Float32Array(nv * 3);
+      for (let v = 0; v < nv; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = P[v * np + k];
+      const { volume, centroid } = volumeAndCentroid(xyz, T, origin);
       volumes.push(volume);
       // Outside faces are the runs whose original is the mesh; the rest came from cutters.
       const fromMesh = fromMeshOf[i];
-      const order = [];
-      for (let t = 0; t < nt; ++t) if (fromMesh[t]) order.push(t);
-      const outsideCount = order.length;
-      for (let t = 0; t < nt; ++t) if (!fromMesh[t]) order.push(t);
-      const pos = new Float32Array(nt * 9), nor = new Float32Array(nt * 9), occ = new Float32Array(nt * 3);
-      const e1 = new Vector3(), e2 = new Vector3(), fn = new Vector3();
+      const order = new Uint32Array(nt);
+      let outsideCount = 0;
+      for (let t = 0; t < nt; ++t) if (fromMesh[t]) order[outsideCount++] = t;
+      for (let t = 0, at = outsideCount; t < nt; ++t) if (!fromMesh[t]) order[at++] = t;
       // Cut faces: area-weighted normals shared by the cut faces around a vertex, kept flat where
       // two cut surfaces meet at more than 45 degrees (crossing cracks keep their edge).
-      const cutNormal = new Float64Array((m.vertProperties.length / np) * 3);
+      const cutNormal = new Float64Array(nv * 3);
       const faceNormal = new Float64Array(nt * 3);
       for (let t = 0; t < nt; ++t) {
-        const [a, b, c] = [m.triVerts[3 * t], m.triVerts[3 * t + 1], m.triVerts[3 * t + 2]].map((v) => v * np);
-        const P = m.vertProperties;
+        const a = T[3 * t] * np, b = T[3 * t + 1] * np, c = T[3 * t + 2] * np;
         const ux = P[b] - P[a], uy = P[b + 1] - P[a + 1], uz = P[b + 2] - P[a + 2];
         const vx = P[c] - P[a], vy = P[c + 1] - P[a + 1], vz = P[c + 2] - P[a + 2];
-        faceNormal.set([uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx], 3 * t);
+        const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+        faceNormal[3 * t] = nx; faceNormal[3 * t + 1] = ny; faceNormal[3 * t + 2] = nz;
         if (fromMesh[t]) continue;
-        for (let k = 0; k < 3; ++k) for (let d = 0; d < 3; ++d) cutNormal[3 * m.triVerts[3 * t + k] + d] += faceNormal[3 * t + d];
-      }
-      order.forEach((t, slot) => {
-        const vs = [m.triVerts[3 * t], m.triVerts[3 * t + 1], m.triVerts[3 * t + 2]];
-        for (let k = 0; k < 3; ++k) for (let a = 0; a < 3; ++a) pos[9 * slot + 3 * k + a] = m.vertProperties[vs[k] * np + a];
-        e1.set(pos[9 * slot + 3] - pos[9 * slot], pos[9 * slot + 4] - pos[9 * slot + 1], pos[9 * slot + 5] - pos[9 * slot + 2]);
-        e2.set(pos[9 * slot + 6] - pos[9 * slot], pos[9 * slot + 7] - pos[9 * slot + 1], pos[9 * slot + 8] - pos[9 * slot + 2]);
-        fn.crossVectors(e1, e2).normalize();
         for (let k = 0; k < 3; ++k) {
-          const base = vs[k] * np;
-          const hasNormal = fromMesh[t] && np >= 7 && (m.vertProperties[base + 3] !== 0 || m.vertProperties[base + 4] !== 0 || m.vertProperties[base + 5] !== 0);
-          let n = null;
-          if (hasNormal) n = [m.vertProperties[base + 3], m.vertProperties[base + 4], m.vertProperties[base + 5]];
-          else if (!fromMesh[t]) {
-            const c = cutNormal.subarray(3 * vs[k], 3 * vs[k] + 3);
-            const len = Math.hypot(c[0], c[1], c[2]);
-            if (len > 0 && (c[0] * fn.x + c[1] * fn.y + c[2] * fn.z) / len > Math.SQRT1_2) n = [c[0] / len, c[1] / len, c[2] / len];
-          }
-          for (let a = 0; a < 3; ++a) nor[9 * slot + 3 * k + a] = n ? n[a] : fn.getComponent(a);
-          occ[3 * slot + k] = fromMesh[t] && np >= 7 ? m.vertProperties[base + 6] : 1;
+          const v = 3 * T[3 * t + k];
+          cutNormal[v] += nx; cutNormal[v + 1] += ny; cutNormal[v + 2] += nz;
         }
-      });
-      const g = new BufferGeometry();
-      g.setAttribute('position', new BufferAttribute(pos, 3));
+      }
+      const pos = new Float32Array(nt * 9), nor = new Float32Array(nt * 9), occ = new Float32Array(nt * 3);
+      const values = channels.map((c) => new Float32Array(nt * 3 * c.size));
+      // The transfer's cut-face corners: cut face cutIndex[t], corner k is its vertex
+      // indices[3 cutIndex[t] + k] (the transfer keeps faces and corners in order).
+      let cutIndex = null, cutCorners = null, cutUv = null, cutTangent = null;
       if (transferred) {
         const t = transferred[i];
-        const uvs = t.attributes.find((a) => a.name === 'TEXCOORD_0').values;
-        const cutIndex = new Int32Array(nt).fill(-1);  // triangle -> its place among the cut faces
+        cutIndex = new Int32Array(nt).fill(-1);
         cutFaces[i].forEach((tri, c) => { cutIndex[tri] = c; });
-        const uv = new Float32Array(nt * 6);
-        order.forEach((tri, slot) => {
-          for (let k = 0; k < 3; ++k) {
-            if (fromMesh[tri] && np >= 9) {  // manifold's interpolation of the mesh's uv
-              const base = m.triVerts[3 * tri + k] * np;
-              uv[6 * slot + 2 * k] = m.vertProperties[base + 7];
-              uv[6 * slot + 2 * k + 1] = m.vertProperties[base + 8];
-              continue;
-            }
-            const v = t.indices[3 * cutIndex[tri] + k];  // the transfer keeps faces and corners in order
-            uv[6 * slot + 2 * k] = uvs[2 * v];
-            uv[6 * slot + 2 * k + 1] = uvs[2 * v + 1];
-          }
-        });
-        g.setAttribute('uv', new BufferAttribute(uv, 2));
+        cutCorners = t.indices;
+        cutUv = t.attributes.find((a) => a.name === 'TEXCOORD_0').values;
+        const tangent = t.attributes.find((a) => a.name === 'TANGENT');
+        cutTangent = tangent ? tangent.values : null;
       }
+      for (let slot = 0; slot < nt; ++slot) {
+        const t = order[slot];
+        const outside = fromMesh[t] === 1;
+        let fx = faceNormal[3 * t], fy = faceNormal[3 * t + 1], fz = faceNormal[3 * t + 2];
+        const fl = Math.hypot(fx, fy, fz);
+        if (fl > 0) { fx /= fl; fy /= fl; fz /= fl; }
+        for (let k = 0; k < 3; ++k) {
+          const v = T[3 * t + k], base = v * np, corner = 3 * slot + k;
+          pos[3 * corner] = P[base]; pos[3 * corner + 1] = P[base + 1]; pos[3 * corner + 2] = P[base + 2];
+          // Normal: outside, the mesh's interpolated and renormalised (the face's where the mesh
+          // has none); cut faces, the smoothed cut normal within 45 degrees of the face's.
+          let nx = fx, ny = fy, nz = fz;
+          if (outside) {
+            const x = P[base + 3], y = P[base + 4], z = P[base + 5], l = Math.hypot(x, y, z);
+            if (l > 0) { nx = x / l; ny = y / l; nz = z / l; }
+          } else {
+            const x = cutNormal[3 * v], y = cutNormal[3 * v + 1], z = cutNormal[3 * v + 2], l = Math.hypot(x, y, z);
+            if (l > 0 && (x * fx + y * fy + z * fz) / l > Math.SQRT1_2) { nx = x / l; ny = y / l; nz = z / l; }
+          }
+          nor[3 * corner] = nx; nor[3 * corner + 1] = ny; nor[3 * corner + 2] = nz;
+          occ[corner] = outside ? P[base + 6] : 1;
+          const tv = outside || !cutCorners ? -1 : cutCorners[3 * cutIndex[t] + k];
+          for (let c = 0; c < channels.length; ++c) {
+            const size = channels[c].size, o = values[c], at = corner * size, kind = kinds[c];
+            if (outside) {
+              const src = base + channels[c].offset;
+              if (kind === 0) tangentInto(o, at, P[src], P[src + 1], P[src + 2], P[src + 3], nx, ny, nz, false);
+              else for (let a = 0; a < size; ++a) o[at + a] = P[src + a];
+            } else if (kind === 0) {
+              if (cutTangent) tangentInto(o, at, cutTangent[4 * tv], cutTangent[4 * tv + 1], cutTangent[4 * tv + 2], cutTangent[4 * tv + 3], nx, ny, nz, true);
+              else tangentInto(o, at, 0, 0, 0, 1, nx, ny, nz, true);
+            } else if (kind === 1) {
+              if (tv >= 0) { o[at] = cutUv[2 * tv]; if (size > 1) o[at + 1] = cutUv[2 * tv + 1]; }
+            } else if (kind === 2) {
+              o.fill(1, at, at + size);  // white: vertex colours leave an interior material as it is
+            }  // other attributes: 0 on cut faces
+          }
+        }
+      }
+      const g = new BufferGeometry();
+      g.setAttribute('position', new BufferAttribute(pos, 3));
       g.setAttribute('normal', new BufferAttribute(nor, 3));
+      channels.forEach((c, k) => g.setAttribute(c.name, new BufferAttribute(values[k], c.size)));
       g.setAttribute(AO_ATTRIBUTE, new BufferAttribute(occ, 1));
       g.addGroup(0, outsideCount * 3, 0);
       g.addGroup(outsideCount * 3, (nt - outsideCount) * 3, 1);
@@ -637,6 +724,7 @@ export function fractureMesh(mesh, options = {}) {
       record,
       inputVolume: inputVolume.volume,
       volumes,
+      attributes: ['normal', ...channels.map((c) => c.name)],
       ms: { cutters: msCutters, fracture: msFracture, build: now() - t0, uv: msUv },
     };
     return group;

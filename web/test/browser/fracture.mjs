@@ -1,9 +1,10 @@
 // In headless Chromium: fractureMesh() (cutters decoded by the meshbits WebAssembly module,
 // booleans by manifold-3d) on every example recipe (data/recipes/*.json on data/meshes, encoded
 // with `meshbits encode-fracture`) gives closed fragments whose volumes add up to the mesh's, as
-// many as the native `meshbits fracture` (CGAL) gives.
+// many as the native `meshbits fracture` (CGAL) gives; and every vertex attribute of a textured,
+// tangent-mapped, vertex-coloured cube comes through as docs/web.md says.
 import assert from 'node:assert/strict';
-import { readdirSync, readFileSync } from 'node:fs';
+import { readdirSync, readFileSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
@@ -34,6 +35,205 @@ function volumeOf(pos, tri) {
       p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0])) / 6;
   }
   return v;
+}
+
+const pad4 = (n) => (n + 3) & ~3;
+
+// A GLB of one primitive: POSITION (float32, as given), u32 indices and `attributes`
+// ({ NAME: { type: 'VEC2'|..., componentType, normalized, data: TypedArray } }), one node, one
+// vertex-coloured material.
+function writeAttributedGlb(file, { positions, triangles, attributes }) {
+  const n = positions.length / 3;
+  const min = [0, 1, 2].map((k) => Math.min(...positions.filter((_, i) => i % 3 === k)));
+  const max = [0, 1, 2].map((k) => Math.max(...positions.filter((_, i) => i % 3 === k)));
+  const parts = [
+    { data: positions, accessor: { componentType: 5126, count: n, type: 'VEC3', min, max }, target: 34962 },
+    { data: Uint32Array.from(triangles), accessor: { componentType: 5125, count: triangles.length, type: 'SCALAR' }, target: 34963 },
+  ];
+  const primitive = { attributes: { POSITION: 0 }, indices: 1, material: 0 };
+  for (const [name, a] of Object.entries(attributes)) {
+    primitive.attributes[name] = parts.length;
+    parts.push({ data: a.data, accessor: { componentType: a.componentType, normalized: a.normalized || undefined, count: n, type: a.type }, target: 34962 });
+  }
+  const bufferViews = [], accessors = [];
+  let at = 0;
+  for (const [i, part] of parts.entries()) {
+    const bytes = part.data.byteLength;
+    bufferViews.push({ buffer: 0, byteOffset: at, byteLength: bytes, target: part.target });
+    accessors.push({ bufferView: i, ...part.accessor });
+    at = pad4(at + bytes);
+  }
+  const bin = Buffer.alloc(at);
+  for (const [i, part] of parts.entries()) Buffer.from(part.data.buffer, part.data.byteOffset, part.data.byteLength).copy(bin, bufferViews[i].byteOffset);
+  const json = {
+    asset: { version: '2.0', generator: 'meshbits web tests' },
+    scene: 0,
+    scenes: [{ nodes: [0] }],
+    nodes: [{ mesh: 0, name: 'object' }],
+    meshes: [{ name: 'object', primitives: [primitive] }],
+    materials: [{ name: 'surface', pbrMetallicRoughness: { baseColorFactor: [1, 1, 1, 1], metallicFactor: 0, roughnessFactor: 0.7 } }],
+    buffers: [{ byteLength: bin.length }],
+    bufferViews,
+    accessors,
+  };
+  let text = JSON.stringify(json);
+  text += ' '.repeat(pad4(text.length) - text.length);
+  const header = Buffer.alloc(12);
+  header.writeUInt32LE(0x46546c67, 0);
+  header.writeUInt32LE(2, 4);
+  header.writeUInt32LE(12 + 8 + text.length + 8 + bin.length, 8);
+  const chunk = (len, type) => { const b = Buffer.alloc(8); b.writeUInt32LE(len, 0); b.writeUInt32LE(type, 4); return b; };
+  writeFileSync(file, Buffer.concat([header, chunk(text.length, 0x4e4f534a), Buffer.from(text), chunk(bin.length, 0x004e4942), bin]));
+}
+
+// The attributes of the split cube below, at a point p of its face f (0 +x, 1 -x, 2 +y, 3 -y,
+// 4 +z, 5 -z), each affine in p on a face and different across every edge: the expectation for
+// any outside point of a fragment. Face f's in-plane axes (a, b) are the other two, ascending.
+function cubeAttributes(p, f) {
+  const axis = f >> 1, sign = f & 1 ? -1 : 1;
+  const [a, b] = [0, 1, 2].filter((k) => k !== axis);
+  const normal = [0, 0, 0];
+  normal[axis] = sign;
+  const tangent = [0, 0, 0, sign];  // xyz = e_a + 0.5 p_a e_b: affine, so not unit inside a face
+  tangent[a] = 1;
+  tangent[b] = 0.5 * p[a];
+  return {
+    normal,
+    tangent,
+    uv: [p[a] + 3 * f, p[b]],
+    uv1: [2 * p[b] - p[a], p[a] + f],
+    // COLOR_0 is stored as normalized u8: 120 (c + 1) is an integer at the cube's grid (multiples of
+    // 0.25), so the file holds these affine values exactly.
+    color: [(120 * (p[0] + 1)) / 255, (120 * (p[1] + 1)) / 255, (120 * (p[2] + 1)) / 255, (120 * (1 - p[1])) / 255],
+    weight: p[0] - p[1] + 2 * p[2],
+  };
+}
+
+// The cube of `mesh` (readObj of data/meshes/cube.obj) with its vertices split per face (every
+// edge a seam and a hard edge) and NORMAL, TANGENT (w = -1 on the -x, -y, -z faces), TEXCOORD_0,
+// TEXCOORD_1, COLOR_0 (normalized u8 VEC4) and _WEIGHT from cubeAttributes().
+function attributedCube(mesh) {
+  const key = new Map(), positions = [], faces = [], triangles = [];
+  for (let t = 0; t < mesh.triangles.length; t += 3) {
+    const P = [0, 1, 2].map((k) => [0, 1, 2].map((d) => mesh.positions[3 * mesh.triangles[t + k] + d]));
+    const e1 = P[1].map((x, d) => x - P[0][d]), e2 = P[2].map((x, d) => x - P[0][d]);
+    const n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+    const axis = [0, 1, 2].reduce((m, k) => (Math.abs(n[k]) > Math.abs(n[m]) ? k : m), 0);
+    const f = 2 * axis + (n[axis] < 0 ? 1 : 0);
+    for (let k = 0; k < 3; ++k) {
+      const id = `${mesh.triangles[t + k]}/${f}`;
+      if (!key.has(id)) { key.set(id, faces.length); faces.push(f); positions.push(...P[k]); }
+      triangles.push(key.get(id));
+    }
+  }
+  const n = faces.length;
+  const normal = new Float32Array(3 * n), tangent = new Float32Array(4 * n), uv = new Float32Array(2 * n), uv1 = new Float32Array(2 * n);
+  const color = new Uint8Array(4 * n), weight = new Float32Array(n);
+  for (let v = 0; v < n; ++v) {
+    const a = cubeAttributes(positions.slice(3 * v, 3 * v + 3), faces[v]);
+    normal.set(a.normal, 3 * v);
+    tangent.set(a.tangent, 4 * v);
+    uv.set(a.uv, 2 * v);
+    uv1.set(a.uv1, 2 * v);
+    color.set(a.color.map((c) => Math.round(c * 255)), 4 * v);
+    weight[v] = a.weight;
+  }
+  return {
+    positions: Float32Array.from(positions),
+    triangles: Uint32Array.from(triangles),
+    attributes: {
+      NORMAL: { type: 'VEC3', componentType: 5126, data: normal },
+      TANGENT: { type: 'VEC4', componentType: 5126, data: tangent },
+      TEXCOORD_0: { type: 'VEC2', componentType: 5126, data: uv },
+      TEXCOORD_1: { type: 'VEC2', componentType: 5126, data: uv1 },
+      COLOR_0: { type: 'VEC4', componentType: 5121, normalized: true, data: color },
+      _WEIGHT: { type: 'SCALAR', componentType: 5126, data: weight },
+    },
+  };
+}
+
+// Fractures the attributed cube in the page and measures every outside corner against
+// cubeAttributes() (passed in as source text) and every cut corner against the documented values.
+async function attributedInPage([u, cubeAttributesSource]) {
+  const cubeAttributes = (0, eval)(`(${cubeAttributesSource})`);
+  const h = await window.harness;
+  const gltf = await h.loadGltf(u);
+  const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
+  const group = h.fractureMesh(found.meshes[0], { meshbits: h.meshbits, manifold: h.manifold });
+  const r = {
+    fragments: group.children.length, names: group.userData.meshbits.attributes, attributeSets: [],
+    outsideCorners: 0, edgeCorners: 0, worst: {}, tangentW: 0, badW: 0,
+    cutCorners: 0, cutColorNotWhite: 0, cutUv1NotUv: 0, cutWeightNotZero: 0, cutTangentLength: 0, cutTangentNormal: 0, cutBadW: 0,
+    crackFaces: 0, crackTangentVsGradient: 0, crackHandedness: 0,
+  };
+  const worse = (k, x) => { r.worst[k] = Math.max(r.worst[k] || 0, x); };
+  for (const f of group.children) {
+    const g = f.geometry;
+    r.attributeSets.push(Object.keys(g.attributes).sort().join(' '));
+    const A = (n) => g.getAttribute(n);
+    const pos = A('position'), nor = A('normal'), tan = A('tangent'), uv = A('uv'), uv1 = A('uv1'), col = A('color'), wt = A('_weight');
+    const P = (i) => [pos.getX(i), pos.getY(i), pos.getZ(i)];
+    const outside = g.groups[0].count;
+    for (let c = 0; c < pos.count; c += 3) {
+      const Q = [P(c), P(c + 1), P(c + 2)];
+      const e1 = Q[1].map((x, d) => x - Q[0][d]), e2 = Q[2].map((x, d) => x - Q[0][d]);
+      const n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+      const area2 = Math.hypot(...n);
+      if (c < outside) {
+        const axis = [0, 1, 2].reduce((m, k) => (Math.abs(n[k]) > Math.abs(n[m]) ? k : m), 0);
+        const face = 2 * axis + (n[axis] < 0 ? 1 : 0);
+        for (let k = 0; k < 3; ++k) {
+          const i = c + k, p = Q[k], want = cubeAttributes(p, face);
+          ++r.outsideCorners;
+          if (p.filter((x) => Math.abs(Math.abs(x) - 1) < 1e-6).length >= 2) ++r.edgeCorners;  // on a seam
+          worse('normal', Math.max(...want.normal.map((x, d) => Math.abs(nor.getComponent(i, d) - x))));
+          const tl = Math.hypot(want.tangent[0], want.tangent[1], want.tangent[2]);
+          worse('tangent', Math.max(...[0, 1, 2].map((d) => Math.abs(tan.getComponent(i, d) - want.tangent[d] / tl))));
+          if (tan.getW(i) !== want.tangent[3]) ++r.badW;
+          if (tan.getW(i) === -1) ++r.tangentW;
+          worse('uv', Math.max(Math.abs(uv.getX(i) - want.uv[0]), Math.abs(uv.getY(i) - want.uv[1])));
+          worse('uv1', Math.max(Math.abs(uv1.getX(i) - want.uv1[0]), Math.abs(uv1.getY(i) - want.uv1[1])));
+          worse('color', Math.max(...want.color.map((x, d) => Math.abs(col.getComponent(i, d) - x))));
+          worse('weight', Math.abs(wt.getX(i) - want.weight));
+        }
+        continue;
+      }
+      for (let k = 0; k < 3; ++k) {
+        const i = c + k;
+        ++r.cutCorners;
+        if (![0, 1, 2, 3].every((d) => col.getComponent(i, d) === 1)) ++r.cutColorNotWhite;
+        if (uv1.getX(i) !== uv.getX(i) || uv1.getY(i) !== uv.getY(i)) ++r.cutUv1NotUv;
+        if (wt.getX(i) !== 0) ++r.cutWeightNotZero;
+        const t = [tan.getX(i), tan.getY(i), tan.getZ(i)], nn = [nor.getX(i), nor.getY(i), nor.getZ(i)];
+        r.cutTangentLength = Math.max(r.cutTangentLength, Math.abs(Math.hypot(...t) - 1));
+        r.cutTangentNormal = Math.max(r.cutTangentNormal, Math.abs(t[0] * nn[0] + t[1] * nn[1] + t[2] * nn[2]));
+        if (Math.abs(tan.getW(i)) !== 1) ++r.cutBadW;
+      }
+      // A crack face (|n| within 8 degrees of an axis: the two flat cracks) big enough for its
+      // float32 UVs to give the gradients of u and v in its plane to ~1e-6: the tangent must be
+      // the direction of increasing u, and (n x t) w must point along increasing v.
+      const un = n.map((x) => x / area2);
+      if (!(area2 > 2e-4) || Math.max(...un.map(Math.abs)) < 0.99) continue;
+      ++r.crackFaces;
+      const grad = (get) => {  // gradient in the face's plane of the corner values get(i)
+        const d1 = get(c + 1) - get(c), d2 = get(c + 2) - get(c);
+        const a11 = e1.reduce((s, x) => s + x * x, 0), a12 = e1.reduce((s, x, d) => s + x * e2[d], 0), a22 = e2.reduce((s, x) => s + x * x, 0);
+        const det = a11 * a22 - a12 * a12, x = (d1 * a22 - d2 * a12) / det, y = (d2 * a11 - d1 * a12) / det;
+        return e1.map((e, d) => x * e + y * e2[d]);
+      };
+      const gu = grad((i) => uv.getX(i)), gv = grad((i) => uv.getY(i));
+      for (let k = 0; k < 3; ++k) {
+        const i = c + k, nn = [nor.getX(i), nor.getY(i), nor.getZ(i)], t = [tan.getX(i), tan.getY(i), tan.getZ(i)];
+        const dn = gu[0] * nn[0] + gu[1] * nn[1] + gu[2] * nn[2];
+        const q = gu.map((x, d) => x - dn * nn[d]), ql = Math.hypot(...q);
+        r.crackTangentVsGradient = Math.max(r.crackTangentVsGradient, Math.max(...q.map((x, d) => Math.abs(x / ql - t[d]))));
+        const b = [nn[1] * t[2] - nn[2] * t[1], nn[2] * t[0] - nn[0] * t[2], nn[0] * t[1] - nn[1] * t[0]];
+        if (tan.getW(i) * (b[0] * gv[0] + b[1] * gv[1] + b[2] * gv[2]) <= 0) ++r.crackHandedness;
+      }
+    }
+  }
+  r.attributeSets = [...new Set(r.attributeSets)];
+  return r;
 }
 
 describe('fracture in the browser', () => {
@@ -67,6 +267,13 @@ describe('fracture in the browser', () => {
       const plain = path.join(tmp.dir, 'textured_plain.glb'), encoded = path.join(tmp.dir, 'textured.glb');
       writeGlb(plain, { ...mesh, texcoords });
       meshbits('encode-fracture', plain, recipe, '-o', encoded, '-q');
+    }
+    { // Every kind of vertex attribute, seams and hard edges at every cube edge (attributedCube()).
+      const recipe = path.join(recipeDir, 'cube_crack_flat.json');
+      const mesh = readObj(path.resolve(recipeDir, JSON.parse(readFileSync(recipe, 'utf8')).mesh));
+      const plain = path.join(tmp.dir, 'attributed_plain.glb');
+      writeAttributedGlb(plain, attributedCube(mesh));
+      meshbits('encode-fracture', plain, recipe, '-o', path.join(tmp.dir, 'attributed.glb'), '-q');
     }
     const session = await sessionReady;
     session.mount('/inputs-fracture/', tmp.dir);
@@ -133,6 +340,7 @@ describe('fracture in the browser', () => {
       const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
       const group = h.fractureMesh(found.meshes[0], { meshbits: h.meshbits, manifold: h.manifold });
       let worstOutside = 0, sheetFaces = 0, worstSheet = 0, missing = 0, nonFinite = 0;
+      const attributeSets = new Set(group.children.map((f) => Object.keys(f.geometry.attributes).sort().join(' ')));
       for (const f of group.children) {
         const pos = f.geometry.getAttribute('position');
         const uv = f.geometry.getAttribute('uv');
@@ -158,16 +366,65 @@ describe('fracture in the browser', () => {
           }
         }
       }
-      return { fragments: group.children.length, worstOutside, sheetFaces, worstSheet, missing, nonFinite, ms: group.userData.meshbits.ms };
+      return { fragments: group.children.length, attributeSets: [...attributeSets], worstOutside, sheetFaces, worstSheet, missing, nonFinite, ms: group.userData.meshbits.ms };
     }, '/inputs-fracture/textured.glb');
     assert.deepEqual(errors, []);
     assert.equal(got.fragments, 4);
     assert.equal(got.missing, 0, 'every fragment has a uv attribute');
+    assert.deepEqual(got.attributeSets, ['meshbitsAO normal position uv'], 'the mesh\'s attributes, no more (no tangent or colour made up)');
     assert.equal(got.nonFinite, 0);
     assert.ok(got.worstOutside <= 1e-5, `outside UVs differ from (x, y) by up to ${got.worstOutside}`);
     assert.ok(got.sheetFaces > 0, 'cut faces on the crack checked');
     assert.ok(got.worstSheet <= 1e-5, `cut-face edges differ in UV and space by up to ${got.worstSheet}`);
     assert.ok(got.ms.uv >= 0 && got.ms.uv <= got.ms.build);
+  });
+
+  test('every vertex attribute comes through: outside faces interpolated (seams split, unit vectors renormalised), cut faces documented', { skip }, async () => {
+    const r = await page.evaluate(attributedInPage, ['/inputs-fracture/attributed.glb', cubeAttributes.toString()]);
+    assert.deepEqual(errors, []);
+    assert.equal(r.fragments, 4);
+    assert.deepEqual(r.names, ['normal', 'tangent', 'uv', 'uv1', 'color', '_weight'], 'carried attributes in property order');
+    assert.deepEqual(r.attributeSets, ['_weight color meshbitsAO normal position tangent uv uv1'], 'every fragment has every attribute');
+    // Outside faces: each corner has its own face's affine values at its position (at the 600+
+    // corners on cube edges the neighbouring face's differ: the seam stays split).
+    assert.ok(r.outsideCorners > 1000 && r.edgeCorners > 100, `${r.outsideCorners} outside corners, ${r.edgeCorners} on seams`);
+    for (const [k, worst] of Object.entries(r.worst)) assert.ok(worst <= 1e-5, `outside ${k} differs from the mesh's by up to ${worst}`);
+    assert.equal(Object.keys(r.worst).length, 6);
+    assert.equal(r.badW, 0, 'outside tangent w is the face\'s handedness');
+    assert.ok(r.tangentW > 0, 'some outside corners have w = -1');
+    // Cut faces: colour white, every uv set the interior mapping, custom attributes 0, tangents
+    // unit, in the normal's plane and along increasing u with (n x t) w along increasing v.
+    assert.ok(r.cutCorners > 1000);
+    assert.equal(r.cutColorNotWhite, 0, 'cut-face colour (1, 1, 1, 1)');
+    assert.equal(r.cutUv1NotUv, 0, 'uv1 on cut faces is the interior mapping of uv');
+    assert.equal(r.cutWeightNotZero, 0, '_weight on cut faces is 0');
+    assert.ok(r.cutTangentLength <= 1e-5, `cut-face tangent length off 1 by ${r.cutTangentLength}`);
+    assert.ok(r.cutTangentNormal <= 1e-5, `cut-face tangent . normal up to ${r.cutTangentNormal}`);
+    assert.equal(r.cutBadW, 0, 'cut-face tangent w = +-1');
+    assert.ok(r.crackFaces > 100, `${r.crackFaces} crack faces checked against their UV gradients`);
+    assert.ok(r.crackTangentVsGradient <= 1e-4, `crack tangents differ from the direction of increasing u by up to ${r.crackTangentVsGradient}`);
+    assert.equal(r.crackHandedness, 0, 'tangent w gives the direction of increasing v');
+  });
+
+  test('skinned or morphed meshes are refused unless restPose: true', { skip }, async () => {
+    const got = await page.evaluate(async (u) => {
+      const h = await window.harness;
+      const gltf = await h.loadGltf(u);
+      const mesh = (await h.applyMeshbits(gltf, { meshbits: h.meshbits })).meshes[0];
+      mesh.geometry.morphAttributes.position = [mesh.geometry.attributes.position.clone()];
+      let message = null;
+      try {
+        h.fractureMesh(mesh, { meshbits: h.meshbits, manifold: h.manifold });
+      } catch (e) {
+        message = e.message;
+      }
+      const group = h.fractureMesh(mesh, { meshbits: h.meshbits, manifold: h.manifold, restPose: true });
+      return { message, fragments: group.children.length, morphs: group.children.filter((f) => Object.keys(f.geometry.morphAttributes).length > 0).length };
+    }, '/inputs-fracture/textured.glb');
+    assert.deepEqual(errors, []);
+    assert.match(got.message || '', /has morph targets: the fracture cuts the rest pose.*restPose: true/);
+    assert.equal(got.fragments, 4);
+    assert.equal(got.morphs, 0, 'rest-pose fragments carry no morph targets');
   });
 
   for (const file of recipes) {

@@ -1,15 +1,18 @@
 // Cutter solids: plane slabs, capped cylinders, marching-cubes volumes (see meshbits/fracture/cutter.hpp).
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "meshbits/fracture/boolean.hpp"
@@ -227,16 +230,16 @@ int certified_sign(double a, double b, double c, double d, double e) {
   return det > 2 * bound ? 1 : det < -2 * bound ? -1 : 0;
 }
 
-// A certificate that the first `sheet` triangles of `m` (a plane slab's sheet, a triangulated
-// disk) meet only in the vertices and edges they share: under the linear map p -> (e1 . p, e2 . p)
+// A certificate that the `sheet` triangles of `m` from `first` on (a plane slab's sheet or back
+// cap fan, a cylinder's end cap: a triangulated disk) meet only in the vertices and edges they share: under the linear map p -> (e1 . p, e2 . p)
 // (e1, e2 spanning the plane normal to n), every one of them keeps one orientation and the
 // sheet's border maps to a simple closed polygon. Then the map is injective on the sheet (the
 // degree of a point inside the border polygon is 1, and each triangle covering it counts +1), so
 // two sheet triangles can only meet where their images do, in what they share. Every test is
 // error-bounded (certified_sign()); false when one cannot be proved or the border is not one loop
 // (the caller then proves the pairs one by one). O(sheet) plus O(L^2) for L border edges (L <= 4096).
-bool sheet_is_height_field(const SolidMesh& m, size_t sheet, const Vec3d& n) {
-  if (sheet == 0 || sheet > m.triangle_count()) return false;
+bool sheet_is_height_field(const SolidMesh& m, size_t first, size_t sheet, const Vec3d& n) {
+  if (sheet == 0 || first + sheet > m.triangle_count()) return false;
   const int k = std::fabs(n[0]) < std::fabs(n[1]) ? (std::fabs(n[0]) < std::fabs(n[2]) ? 0 : 2)
                                                   : (std::fabs(n[1]) < std::fabs(n[2]) ? 1 : 2);
   Vec3d helper{0, 0, 0};
@@ -249,7 +252,7 @@ bool sheet_is_height_field(const SolidMesh& m, size_t sheet, const Vec3d& n) {
   std::vector<uint8_t> used(nv, 0);
   double e = 0;  // the projection's error bound, the same for every coordinate
   constexpr double u = 0x1p-53;
-  for (size_t t = 0; t < sheet; ++t)
+  for (size_t t = first; t < first + sheet; ++t)
     for (int c = 0; c < 3; ++c) {
       const uint32_t v = m.triangles[3 * t + c];
       if (used[v]) continue;
@@ -264,7 +267,7 @@ bool sheet_is_height_field(const SolidMesh& m, size_t sheet, const Vec3d& n) {
   // magnitude term of certified_sign()); doubled once more for the subtraction itself.
   const double de = 2 * e + 4 * u * e;
   int orientation = 0;
-  for (size_t t = 0; t < sheet; ++t) {
+  for (size_t t = first; t < first + sheet; ++t) {
     const uint32_t* v = &m.triangles[3 * t];
     const double a = uv[2 * v[1]] - uv[2 * v[0]], b = uv[2 * v[2] + 1] - uv[2 * v[0] + 1];
     const double c = uv[2 * v[1] + 1] - uv[2 * v[0] + 1], d = uv[2 * v[2]] - uv[2 * v[0]];
@@ -276,7 +279,7 @@ bool sheet_is_height_field(const SolidMesh& m, size_t sheet, const Vec3d& n) {
   std::unordered_map<uint64_t, uint32_t> edges;  // (a << 32 | b) -> count
   edges.reserve(3 * sheet);
   auto key = [](uint32_t a, uint32_t b) { return uint64_t{a} << 32 | b; };
-  for (size_t t = 0; t < sheet; ++t)
+  for (size_t t = first; t < first + sheet; ++t)
     for (int c = 0; c < 3; ++c) ++edges[key(m.triangles[3 * t + c], m.triangles[3 * t + (c + 1) % 3])];
   std::unordered_map<uint32_t, uint32_t> next;
   for (const auto& [ab, count] : edges) {
@@ -366,12 +369,22 @@ class CellIds {
 // cells the triangle meets, so two triangles that meet share a cell. Each pair sharing a cell is
 // examined once (a stamp per triangle). O(n) for triangles of even size. False as well when a
 // triangle would need more than 2^16 cells (the caller then keeps the double cutter).
-// The first `known` triangles are known to be proper among themselves (a crop's triangles that
-// are bit for bit the certified full cutter's, sharing vertices as there): their pairs are
-// skipped, every pair involving another triangle is proved.
-bool rounded_is_proper(const SolidMesh& m, size_t known = 0) {
+// `known`: disjoint ranges [first, end) of triangles known to be proper among themselves (a
+// sheet_is_height_field() disk, or a crop's triangles that are bit for bit the certified full
+// cutter's, sharing vertices as there): pairs within one range are skipped, every other pair is
+// proved.
+struct TriangleRange {
+  size_t first = 0, end = 0;
+};
+bool rounded_is_proper(const SolidMesh& m, std::span<const TriangleRange> known = {}) {
   const size_t nt = m.triangle_count();
   if (nt == 0) return false;
+  // known_end[s]: the end of the known range holding s, or s + 1: the pairs (s, t), s < t <
+  // known_end[s], are skipped.
+  std::vector<uint32_t> known_end(nt);
+  for (size_t t = 0; t < nt; ++t) known_end[t] = static_cast<uint32_t>(t + 1);
+  for (const TriangleRange& r : known)
+    for (size_t t = r.first; t < std::min(r.end, nt); ++t) known_end[t] = static_cast<uint32_t>(std::min(r.end, nt));
   std::vector<Box3> boxes(nt);
   Box3 around;
   std::vector<double> sizes(nt);
@@ -512,17 +525,21 @@ bool rounded_is_proper(const SolidMesh& m, size_t known = 0) {
   };
   // The pairs, in parallel over s (the answer is one boolean: the same for any split).
   std::atomic<bool> failed{false};
+  tbb::enumerable_thread_specific<std::vector<uint32_t>> stamps(
+      [nt] { return std::vector<uint32_t>(nt, UINT32_MAX); });
   tbb::parallel_for(
       tbb::blocked_range<uint32_t>(0, static_cast<uint32_t>(nt), 1024),
       [&](const tbb::blocked_range<uint32_t>& r) {
-        std::vector<uint32_t> stamp(nt, UINT32_MAX);  // stamp[t] == s: pair (s, t) done
+        // stamp[t] == s: pair (s, t) done. One array per thread, not per range (an O(n)
+        // allocation per range of 1,024 was 8 MB of fresh pages on a 46k-triangle volume).
+        std::vector<uint32_t>& stamp = stamps.local();
         for (uint32_t s = r.begin(); s != r.end() && !failed.load(std::memory_order_relaxed); ++s)
           for (uint32_t i = tri_start[s]; i < tri_start[s + 1]; ++i) {
             const uint32_t c = tri_cells[i];
             // A cell's triangles are in increasing order: walk down to the first one <= s.
             for (uint32_t j = start[c + 1]; j > start[c] && items[j - 1] > s; --j) {
               const uint32_t t = items[j - 1];
-              if (t < known) break;  // then s < t < known too, and so is every t below
+              if (t < known_end[s]) break;  // s and t in one known range, and every t below
               if (stamp[t] == s) continue;
               stamp[t] = s;
               if (boxes[s].overlaps(boxes[t]) && !proper(s, t)) {
@@ -654,9 +671,13 @@ struct PlaneSlab {
       for (size_t t = 0; t < m.triangle_count(); ++t) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
     if (rounded) {  // built in double as the full slab was, then rounded as it was: the same bits
       round_positions(m);
-      // build() puts the sheet's triangles first: the full slab's, proved with it.
+      // build() puts the sheet's triangles first: the full slab's, proved with it; then the
+      // back cap's fan, a disk in the cap plane (its own certificate).
       const size_t sheet_triangles = 2 * size_t{i1 - i0} * (j1 - j0);
-      if (!rounded_is_proper(m, sheet_triangles))
+      const size_t fan = 2 * size_t{(i1 - i0) + (j1 - j0)};
+      std::vector<TriangleRange> known{{0, sheet_triangles}};
+      if (sheet_is_height_field(m, sheet_triangles, fan, n)) known.push_back({sheet_triangles, sheet_triangles + fan});
+      if (!rounded_is_proper(m, known))
         return std::nullopt;  // unproved: the full slab cuts instead
     }
     return m;
@@ -832,9 +853,14 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   round_positions(rounded);
   // The sheet's pairs among themselves by the height-field certificate (one orientation test per
   // triangle and the border), every other pair one by one.
-  const size_t sheet_pairs_known =
-      sheet_is_height_field(rounded, static_cast<size_t>(sheet_triangles), n) ? static_cast<size_t>(sheet_triangles) : 0;
-  const bool use_rounded = plane.round_to_float && rounded_is_proper(rounded, sheet_pairs_known);
+  // The back cap's fan (convex slabs) likewise: a disk in the cap plane, its triangles all
+  // sharing the centre (4 x quality of them: one cell of the proof's grid would hold them all).
+  const auto sheet_count = static_cast<size_t>(sheet_triangles);
+  std::vector<TriangleRange> known;
+  if (sheet_is_height_field(rounded, 0, sheet_count, n)) known.push_back({0, sheet_count});
+  if (sheet_is_height_field(rounded, sheet_count, border.size(), n))
+    known.push_back({sheet_count, sheet_count + border.size()});
+  const bool use_rounded = plane.round_to_float && rounded_is_proper(rounded, known);
   if (use_rounded) m = std::move(rounded);
   if (slab) {
     slab->flipped = signed_volume(m) < 0;
@@ -876,6 +902,16 @@ void add_disc(SolidMesh& m, const std::vector<uint32_t>& rim, const Vec3d& centr
     else
       push_triangle(m, ring[(j + 1) % S], ring[j], mid);
   }
+}
+
+// The ranges [caps[0], caps[1]) and [caps[1], caps[2]) (a cylinder's two end caps, flat disks
+// normal to `axis`; an apex end has none) that sheet_is_height_field() certifies.
+std::vector<TriangleRange> certified_caps(const SolidMesh& m, const std::array<size_t, 3>& caps, const Vec3d& axis) {
+  std::vector<TriangleRange> known;
+  for (int c = 0; c < 2; ++c)
+    if (caps[c + 1] > caps[c] && sheet_is_height_field(m, caps[c], caps[c + 1] - caps[c], axis))
+      known.push_back({caps[c], caps[c + 1]});
+  return known;
 }
 
 // What a cylinder's crop needs: its side ring vertices and frame. A crop keeps the rings whose
@@ -925,6 +961,7 @@ struct CylinderPlan {
         if (!is_apex(k)) push_triangle(m, vertex(k, j), vertex(k, j + 1), vertex(k + 1, j + 1));
       }
     const size_t side_triangles = m.triangle_count();  // the full cylinder's, proved with it
+    std::array<size_t, 3> caps{};                          // where each cap starts, and the end
     auto cap = [&](uint32_t k, bool top) {
       if (is_apex(k)) return;
       std::vector<uint32_t> rim(S);
@@ -934,11 +971,16 @@ struct CylinderPlan {
       const double t = double(k) / rings;  // the ring's own centre and radius, as the builder's
       add_disc(m, rim, add(center0, mul(axis, t)), radius0 + (radius1 - radius0) * t, cell, top);
     };
+    caps[0] = m.triangle_count();
     cap(k0, false);
+    caps[1] = m.triangle_count();
     cap(k1, true);
+    caps[2] = m.triangle_count();
     if (rounded) {  // built in double as the full cylinder was, then rounded as it was
       round_positions(m);
-      if (!rounded_is_proper(m, side_triangles))
+      std::vector<TriangleRange> known = certified_caps(m, caps, a);
+      known.push_back({0, side_triangles});
+      if (!rounded_is_proper(m, known))
         return std::nullopt;  // unproved: the full one cuts
     }
     if (signed_volume(m) < 0)  // as finish()
@@ -1012,12 +1054,17 @@ Result<SolidMesh> make_cylinder_cutter(const CylinderCutterParams& cyl, CutterCr
     for (uint32_t j = 0; j < S; ++j) rim[j] = side(rim_ring, j);
     add_disc(m, rim, centre, radius, cell, top);
   };
+  const size_t cap0_first = m.triangle_count();
   if (!apex0) add_cap(0, cyl.center0, cyl.radius0, false);
+  const size_t cap1_first = m.triangle_count();
   if (!apex1) add_cap(rings, cyl.center1, cyl.radius1, true);
   // Float32 vertices when proved safe, as the plane slab's (the crop rounds what it builds).
   SolidMesh rounded = m;
   round_positions(rounded);
-  const bool use_rounded = cyl.round_to_float && rounded_is_proper(rounded);
+  // Each end cap is a disk in its ring's plane (sheet_is_height_field() along the axis); the
+  // side and the pairs between the parts are proved one by one.
+  const std::vector<TriangleRange> known = certified_caps(rounded, {cap0_first, cap1_first, m.triangle_count()}, a);
+  const bool use_rounded = cyl.round_to_float && rounded_is_proper(rounded, known);
   if (crop) {
     auto plan = std::make_shared<CylinderPlan>();
     plan->S = S;

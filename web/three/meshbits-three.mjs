@@ -34,7 +34,9 @@ function accessorBytes(json, index) {
 // every mesh primitive, in ascending accessor order, each stored element once (accessors that
 // alias the same bytes share vertices). Returns { positions: Float32Array, vertexOf: Map(accessor
 // -> Uint32Array of reservoir vertex numbers), triangles: Uint32Array (every triangle primitive, in
-// mesh then primitive order, in reservoir numbers) }. Throws on partially overlapping accessors
+// mesh then primitive order, in reservoir numbers), primitives: [{ mesh, primitive, first, count }]
+// (the triangles' runs: glTF mesh and primitive index, first triangle, triangle count) }. Throws
+// on partially overlapping accessors
 // (one byte cannot carry two coordinates; the C++ reader refuses them too).
 async function readReservoir(parser) {
   const json = parser.json;
@@ -96,9 +98,9 @@ async function readReservoir(parser) {
   const positions = total * 3 === xyz.length ? xyz : xyz.slice(0, 3 * total);
 
   // Triangles, in mesh then primitive order (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN).
-  const parts = [];
-  for (const mesh of json.meshes || [])
-    for (const prim of mesh.primitives || []) {
+  const parts = [], primitives = [];
+  for (const [meshIndex, mesh] of (json.meshes || []).entries())
+    for (const [primitiveIndex, prim] of (mesh.primitives || []).entries()) {
       const mode = prim.mode === undefined ? 4 : prim.mode;
       const map = vertexOf.get(prim.attributes && prim.attributes.POSITION);
       if (!map || mode < 4 || mode > 6) continue;
@@ -111,10 +113,12 @@ async function readReservoir(parser) {
       }
       for (let i = 0; i < index.length; ++i)
         if (index[i] >= map.length) throw new Error(`mesh primitive index ${index[i]} out of range (${map.length} positions)`);
+      const first = parts.reduce((n, t) => n + t.length / 3, 0);
       if (mode === 4) {
         const t = new Uint32Array(index.length - (index.length % 3));
         for (let i = 0; i < t.length; ++i) t[i] = map[index[i]];
         parts.push(t);
+        primitives.push({ mesh: meshIndex, primitive: primitiveIndex, first, count: t.length / 3 });
         continue;
       }
       const tris = [];
@@ -127,10 +131,11 @@ async function readReservoir(parser) {
         for (let i = 0; i + 2 < index.length; ++i) push(index[i], index[i + 1 + (i % 2)], index[i + 2 - (i % 2)]);
       else for (let i = 1; i + 1 < index.length; ++i) push(index[i], index[i + 1], index[0]);
       parts.push(Uint32Array.from(tris));
+      primitives.push({ mesh: meshIndex, primitive: primitiveIndex, first, count: tris.length / 3 });
     }
   const tris = new Uint32Array(parts.reduce((n, t) => n + t.length, 0));
   for (let i = 0, at = 0; i < parts.length; at += parts[i].length, ++i) tris.set(parts[i], at);
-  return { positions, vertexOf, triangles: tris };
+  return { positions, vertexOf, triangles: tris, primitives };
 }
 
 // --- AO in the material -------------------------------------------------------------------------
@@ -173,7 +178,8 @@ function aoMaterial(material, uniform) {
 //   records as the JS API lists them ({ index, type, typeCode, name, size }), the AO values of
 //   this mesh's vertices (Float32Array, bit-identical to `meshbits decode`'s _AO) or null, the
 //   names of the fracture records, and `source` (the file's reservoir, shared by its meshes,
-//   which fractureMesh() needs);
+//   which fractureMesh() needs: positions, triangles, and primitives, the triangles' runs with
+//   the three.js mesh drawing each);
 // - with an AO record: adds the vertex attribute 'meshbitsAO' and replaces the material by a
 //   copy whose lighting AO multiplies (base colour kept); setMeshbitsAO() turns it on and off.
 // The payload is located in the file's reservoir (docs/io.md): every float32 POSITION accessor,
@@ -211,7 +217,9 @@ export async function applyMeshbits(gltf, options = {}) {
     positions: reservoir.positions,
     triangles: reservoir.triangles,
     records,
+    primitives: [],  // filled below: the triangles' runs and the three.js mesh drawing each
   };
+  const drawnBy = new Map();  // 'mesh/primitive' -> the first three.js mesh drawing it
   const uniform = { value: aoEnabled ? 1 : 0 };
   const materialCopies = new Map();
   const copyOf = (m) => {
@@ -236,6 +244,8 @@ export async function applyMeshbits(gltf, options = {}) {
         obj.geometry.setAttribute(AO_ATTRIBUTE, new BufferAttribute(ao, 1));
         obj.material = Array.isArray(obj.material) ? obj.material.map(copyOf) : copyOf(obj.material);
       }
+      const key = `${ref.meshes}/${ref.primitives || 0}`;
+      if (!drawnBy.has(key)) drawnBy.set(key, { object: obj, vertexOf: map });
       obj.userData.meshbits = {
         records,
         settings,
@@ -248,6 +258,10 @@ export async function applyMeshbits(gltf, options = {}) {
       };
       result.meshes.push(obj);
     });
+  for (const run of reservoir.primitives) {
+    const drawn = drawnBy.get(`${run.mesh}/${run.primitive}`);
+    source.primitives.push({ ...run, object: drawn ? drawn.object : null, vertexOf: drawn ? drawn.vertexOf : null });
+  }
   return result;
 }
 
@@ -300,26 +314,31 @@ function boxOf(pos) {
 const overlaps = (a, b) =>
   a.min[0] <= b.max[0] && b.min[0] <= a.max[0] && a.min[1] <= b.max[1] && b.min[1] <= a.max[1] && a.min[2] <= b.max[2] && b.min[2] <= a.max[2];
 
-// The drawn mesh's vertex attributes that fragments carry, in property order (docs/web.md,
-// "Attributes"): `tangent`, the texture coordinates (`uv`, `uv1`, `uv2`, `uv3`, then
+// The vertex attributes that fragments carry: those of every geometry in `geometries` (the
+// file's drawn primitives), each name once with its largest component count, in property order
+// (docs/web.md, "Attributes"): `tangent`, the texture coordinates (`uv`, `uv1`, `uv2`, `uv3`, then
 // `texcoord_n` by n: GLTFLoader's names for TEXCOORD_n), the colours (`color`, then `color_n`
 // by n), then every other attribute by name (custom `_name` attributes). Not in the list:
 // `position`, `normal` and 'meshbitsAO' (properties of their own), `skinIndex`/`skinWeight`, and
 // attributes of more than 4 components. Values are read with getX()..getW(): normalized integer
 // accessors come out de-normalized, plain integers as their value (as the C++ reader does).
-// Returns [{ name, size, kind: 'tangent'|'texcoord'|'color'|'other', attribute, offset }].
-function carriedAttributes(geometry) {
+// Returns [{ name, size, kind: 'tangent'|'texcoord'|'color'|'other', offset }].
+function carriedAttributes(geometries) {
   const kindOf = (name) =>
     name === 'tangent' ? 'tangent' : /^(uv\d*|texcoord_\d+)$/.test(name) ? 'texcoord' : /^color(_\d+)?$/.test(name) ? 'color' : 'other';
   const rank = { tangent: 0, texcoord: 1, color: 2, other: 3 };
   const number = (name) => { const m = /(\d+)$/.exec(name); return m ? Number(m[1]) : 0; };
-  const list = [];
-  for (const [name, attribute] of Object.entries(geometry.attributes)) {
-    if (name === 'position' || name === 'normal' || name === AO_ATTRIBUTE || name === 'skinIndex' || name === 'skinWeight') continue;
-    const size = attribute.itemSize;
-    if (!(size >= 1 && size <= 4)) continue;
-    list.push({ name, size, kind: kindOf(name), attribute, offset: 0 });
-  }
+  const byName = new Map();
+  for (const geometry of geometries)
+    for (const [name, attribute] of Object.entries(geometry.attributes)) {
+      if (name === 'position' || name === 'normal' || name === AO_ATTRIBUTE || name === 'skinIndex' || name === 'skinWeight') continue;
+      const size = attribute.itemSize;
+      if (!(size >= 1 && size <= 4)) continue;
+      const c = byName.get(name);
+      if (c) c.size = Math.max(c.size, size);
+      else byName.set(name, { name, size, kind: kindOf(name), offset: 0 });
+    }
+  const list = [...byName.values()];
   list.sort((a, b) => rank[a.kind] - rank[b.kind] ||
     (a.kind === 'texcoord' || a.kind === 'color' ? number(a.name) - number(b.name) : 0) || (a.name < b.name ? -1 : a.name > b.name ? 1 : 0));
   let offset = 7;
@@ -328,22 +347,21 @@ function carriedAttributes(geometry) {
 }
 
 // The file's solid for manifold-3d: vertices welded by bit-identical position (as the C++
-// solid_from_mesh() does), carrying the drawn mesh's vertex attributes as properties.
+// solid_from_mesh() does), carrying the drawn primitives' vertex attributes as properties.
 // Properties per reservoir vertex: x y z, nx ny nz, ao, then the `channels` of
-// carriedAttributes() at their offsets. The drawn mesh's vertex i is reservoir vertex
+// carriedAttributes() at their offsets. `drawn`: [{ geometry, vertexOf }] (later entries win where
+// two primitives share reservoir vertices). A primitive's vertex i is reservoir vertex
 // vertexOf[i], one to one (a reservoir vertex is one stored element of one accessor), so vertices
 // that a UV seam or a hard edge splits in the file are separate property vertices here, welded
 // into one topological vertex by the merge vectors only: manifold interpolates each triangle's
-// own corners, and the seam stays split on the fragments. Vertices of the file's other
-// primitives (not drawn by this mesh) get normal 0 (the face normal is used), ao 1, tangent 0
-// (a perpendicular of the normal is used), colours 1, everything else 0. manifold-3d
-// interpolates all of them onto the vertices a cut makes on the mesh's faces.
+// own corners, and the seam stays split on the fragments. What a primitive lacks (a primitive no
+// three.js mesh draws lacks everything) keeps the defaults: normal 0 (the face normal is used),
+// ao 1, tangent 0 (a perpendicular of the normal is used), colours 1, everything else 0.
+// manifold-3d interpolates all of them onto the vertices a cut makes on the mesh's faces.
 // Returns { mesh: manifold Mesh options, box }.
-function solidOf(source, drawn, vertexOf, channels) {
+function solidOf(source, drawn, channels) {
   const { positions, triangles } = source;
   const n = positions.length / 3;
-  const normal = drawn.geometry.attributes.normal;
-  const ao = drawn.geometry.attributes[AO_ATTRIBUTE];
   const numProp = 7 + channels.reduce((s, c) => s + c.size, 0);
   const props = new Float32Array(n * numProp);
   const u32 = new Uint32Array(positions.buffer, positions.byteOffset, positions.length);
@@ -357,7 +375,8 @@ function solidOf(source, drawn, vertexOf, channels) {
     for (const c of colors) props.fill(1, at + c.offset, at + c.offset + c.size);
   }
   const get = ['getX', 'getY', 'getZ', 'getW'];
-  if (vertexOf) {
+  for (const { geometry, vertexOf } of drawn) {
+    const normal = geometry.attributes.normal, ao = geometry.attributes[AO_ATTRIBUTE];
     for (let i = 0; i < vertexOf.length; ++i) {
       const at = vertexOf[i] * numProp;
       if (normal) {
@@ -367,11 +386,14 @@ function solidOf(source, drawn, vertexOf, channels) {
       }
       if (ao) props[at + 6] = ao.getX(i);
     }
-    for (const c of channels)
-      for (let k = 0; k < c.size; ++k) {
+    for (const c of channels) {
+      const attribute = geometry.attributes[c.name];
+      if (!attribute) continue;
+      for (let k = 0; k < Math.min(c.size, attribute.itemSize); ++k) {
         const read = get[k];
-        for (let i = 0; i < vertexOf.length; ++i) props[vertexOf[i] * numProp + c.offset + k] = c.attribute[read](i);
+        for (let i = 0; i < vertexOf.length; ++i) props[vertexOf[i] * numProp + c.offset + k] = attribute[read](i);
       }
+    }
   }
   // Weld: first vertex with the same (x, y, z) bits; only vertices used by a triangle.
   const first = new Map();
@@ -447,17 +469,20 @@ function isClosed(m) {
 // order; no float32 snap/repair passes: manifold's output is manifold by construction).
 //
 // mesh: a mesh applyMeshbits() found a payload in. The solid is the whole file's (every triangle
-// primitive sharing the payload, as `meshbits fracture` cuts it), in the mesh's object space.
+// primitive sharing the payload, as `meshbits fracture` cuts it), in the mesh's object space;
+// each primitive's outside faces keep the attributes and material of the three.js mesh drawing it.
 // Options: meshbits (required), manifold (required: the manifold-3d module after setup()),
 // name (fracture record; default 'fracture' or the only one), interiorMaterial (default a rough
-// stone-coloured MeshStandardMaterial), material (outside faces; default the mesh's),
+// stone-coloured MeshStandardMaterial), material (every outside face; default each primitive's),
 // explode (initial distance of each fragment from the mesh's centroid, mesh units; default 0),
 // restPose (default false: a skinned or morphed mesh throws; true: its rest pose is broken into
 // static pieces, without joints, weights or morph targets).
 // Returns a THREE.Group (the mesh's transform copied) of one Mesh per fragment; each fragment's
-// geometry (non-indexed) has groups 0 = outside faces, 1 = cut faces, and every vertex attribute
-// of the mesh (carriedAttributes(): normal, tangent, every uv set, colours, custom ones; float32,
-// not normalized) plus 'meshbitsAO'. Outside faces: the mesh's values interpolated by manifold
+// geometry (non-indexed) has one group per outside material (material k; 0 is this mesh's, then
+// the file's other primitives' in file order; some may be empty), then the cut faces (the last
+// group and material), and every vertex attribute of the file's drawn primitives
+// (carriedAttributes(): normal, tangent, every uv set, colours, custom ones; float32, not
+// normalized) plus 'meshbitsAO'. Outside faces: their primitive's values interpolated by manifold
 // (unit vectors renormalised, tangent w = +-1; seams and hard edges split as in the mesh). Cut
 // faces: normals smooth within a cut surface, every uv set the native interior mapping in mesh
 // units and the tangent along its u (p.fragmentAttributes(), docs/fragments.md), colours white,
@@ -466,18 +491,29 @@ function isClosed(m) {
 // group.userData.meshbits = { record, inputVolume, volumes, attributes (the carried names, in
 // property order), ms: { cutters, fracture, build, uv (the attribute transfer, inside build) } }.
 // Errors: throws MeshbitsError from the decode (no fracture record, a damaged one), and Error for
-// a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes).
+// a mesh manifold-3d does not accept as a closed solid (e.g. open meshes: fill their holes) and
+// for a skinned or morphed mesh in the file without restPose.
 export function fractureMesh(mesh, options = {}) {
   const { meshbits, manifold, name, interiorMaterial, explode = 0, restPose = false } = options;
   const info = mesh && mesh.userData && mesh.userData.meshbits;
   if (!info) throw new Error('fractureMesh: this mesh has no meshbits payload (run applyMeshbits first)');
-  const morph = mesh.geometry.morphAttributes || {};
-  const morphed = Object.keys(morph).some((k) => morph[k] && morph[k].length > 0);
-  if ((mesh.isSkinnedMesh || morphed) && !restPose)
-    throw new Error(`fractureMesh: this mesh ${mesh.isSkinnedMesh ? 'is skinned' : 'has morph targets'}: the fracture cuts the rest pose, and the pieces would not follow the ${mesh.isSkinnedMesh ? 'skeleton' : 'morph targets'} (pass { restPose: true } to break the rest pose into static pieces, or bake the pose into a static mesh first)`);
+  const source = info.source;
+  // The file's triangle runs (one per triangle primitive) and the three.js mesh drawing each (this
+  // mesh for its own, null for a primitive no mesh draws): its attributes and material go to the
+  // outside faces cut from its triangles.
+  const runs = (source.primitives && source.primitives.length ? source.primitives : [{ first: 0, count: source.triangles.length / 3, object: mesh, vertexOf: info.vertexOf }])
+    .filter((r) => r.count > 0);
+  if (runs.length === 0) throw new Error('fractureMesh: the file has no triangles to fracture');
+  const objects = runs.map((r) => (!r.object ? null : r.object === mesh || r.object.geometry === mesh.geometry ? mesh : r.object));
+  for (const o of [mesh, ...objects]) {
+    if (!o) continue;
+    const morph = o.geometry.morphAttributes || {};
+    const morphed = Object.keys(morph).some((k) => morph[k] && morph[k].length > 0);
+    if ((o.isSkinnedMesh || morphed) && !restPose)
+      throw new Error(`fractureMesh: ${o === mesh ? 'this mesh' : `mesh '${o.name}' of the same file`} ${o.isSkinnedMesh ? 'is skinned' : 'has morph targets'}: the fracture cuts the rest pose, and the pieces would not follow the ${o.isSkinnedMesh ? 'skeleton' : 'morph targets'} (pass { restPose: true } to break the rest pose into static pieces, or bake the pose into a static mesh first)`);
+  }
   if (!meshbits || !manifold || !manifold.Manifold) throw new TypeError('fractureMesh: pass { meshbits, manifold } (manifold: the manifold-3d module after setup())');
   const { Manifold } = manifold;
-  const source = info.source;
   const now = () => (typeof performance !== 'undefined' ? performance.now() : Date.now());
 
   let t0 = now();
@@ -495,17 +531,31 @@ export function fractureMesh(mesh, options = {}) {
   let msUv = 0;
 
   t0 = now();
-  const channels = carriedAttributes(mesh.geometry);
-  const solid = solidOf(source, mesh, info.vertexOf, channels);
+  const drawn = [];  // this mesh last: where primitives share vertices, its values win
+  runs.forEach((r, k) => { if (objects[k] && objects[k] !== mesh && r.vertexOf) drawn.push({ geometry: objects[k].geometry, vertexOf: r.vertexOf }); });
+  drawn.push({ geometry: mesh.geometry, vertexOf: info.vertexOf });
+  const channels = carriedAttributes(drawn.map((d) => d.geometry));
+  const solid = solidOf(source, drawn, channels);
+  // Outside materials: slot 0 is this mesh's (or options.material, for every outside face), then
+  // the other primitives' in file order; the cut faces' material comes after them.
+  const materialOf = (o) => (Array.isArray(o.material) ? o.material[0] : o.material);
+  const outsideMaterials = [options.material || materialOf(mesh)];
+  const slotOfRun = objects.map((o) => {
+    const m = options.material || materialOf(o || mesh);
+    if (!outsideMaterials.includes(m)) outsideMaterials.push(m);
+    return outsideMaterials.indexOf(m);
+  });
   const origin = [0, 1, 2].map((k) => (solid.box.min[k] + solid.box.max[k]) / 2);
   const owned = [];  // every manifold object made here, deleted at the end
   const keep = (m) => { owned.push(m); return m; };
-  // The mesh's triangles are one run with an ID of their own: a fragment's faces from that run
-  // are outside faces, the others came from cutters.
-  const meshID = Manifold.reserveIDs(1);
+  // Each primitive's triangles are a run with an ID of its own: a fragment's faces from those
+  // runs are outside faces (of that primitive), the others came from cutters.
+  const baseID = Manifold.reserveIDs(runs.length);
+  const runIndex = Uint32Array.from([...runs.map((r) => 3 * r.first), 3 * (runs[runs.length - 1].first + runs[runs.length - 1].count)]);
+  const runOriginalID = Uint32Array.from(runs, (_, k) => baseID + k);
   let input;
   try {
-    input = keep(new Manifold(new manifold.Mesh({ ...solid.mesh, runIndex: Uint32Array.of(0, solid.mesh.triVerts.length), runOriginalID: Uint32Array.of(meshID) })));
+    input = keep(new Manifold(new manifold.Mesh({ ...solid.mesh, runIndex, runOriginalID })));
   } catch (e) {
     p.free();
     throw new Error(`fractureMesh: manifold-3d refuses the mesh as a closed solid (${e && e.message ? e.message : e}; fill its holes first)`);
@@ -584,15 +634,17 @@ export function fractureMesh(mesh, options = {}) {
     group.position.copy(mesh.position);
     group.quaternion.copy(mesh.quaternion);
     group.scale.copy(mesh.scale);
-    const outsideMaterial = options.material || (Array.isArray(mesh.material) ? mesh.material[0] : mesh.material);
     const inner = interiorMaterial || new MeshStandardMaterial({ color: 0x9a8774, roughness: 0.95, metalness: 0, name: 'interior' });
     const volumes = [];
     const meshes = out.map((piece) => piece.getMesh());
-    const fromMeshOf = meshes.map((m) => {
-      const fromMesh = new Uint8Array(m.triVerts.length / 3);
-      for (let r = 0; r < m.runOriginalID.length; ++r)
-        if (m.runOriginalID[r] === meshID) fromMesh.fill(1, m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
-      return fromMesh;
+    // Per fragment triangle: its outside-material slot, or -1 for a cut face.
+    const slotsOf = meshes.map((m) => {
+      const slot = new Int32Array(m.triVerts.length / 3).fill(-1);
+      for (let r = 0; r < m.runOriginalID.length; ++r) {
+        const k = m.runOriginalID[r] - baseID;
+        if (k >= 0 && k < runs.length) slot.fill(slotOfRun[k], m.runIndex[r] / 3, m.runIndex[r + 1] / 3);
+      }
+      return slot;
     });
     // Cut faces' texture coordinates (every uv set: the same mapping) and tangents come from the
     // native transfer (p.fragmentAttributes(), docs/fragments.md "Interior faces"): the interior
@@ -606,7 +658,7 @@ export function fractureMesh(mesh, options = {}) {
       // Only the cut faces are passed (their values need no lookup of the mesh's triangles); the
       // transfer keeps their order, so cut face c of a fragment is cutFaces[i][c]. The TANGENT
       // channel is there only to get the cut faces' tangents: its surface values are never read.
-      cutFaces = fromMeshOf.map((fromMesh) => { const c = []; fromMesh.forEach((x, t) => { if (!x) c.push(t); }); return c; });
+      cutFaces = slotsOf.map((slot) => { const c = []; slot.forEach((x, t) => { if (x < 0) c.push(t); }); return c; });
       const surface = hasTangent ? [{ name: 'TANGENT', components: 4, values: new Float32Array(4 * source.triangles.length) }] : [];
       transferred = p.fragmentAttributes(source.triangles, { attributes: surface },
         meshes.map((m, i) => {
@@ -628,12 +680,15 @@ export function fractureMesh(mesh, options = {}) {
       for (let v = 0; v < nv; ++v) for (let k = 0; k < 3; ++k) xyz[3 * v + k] = P[v * np + k];
       const { volume, centroid } = volumeAndCentroid(xyz, T, origin);
       volumes.push(volume);
-      // Outside faces are the runs whose original is the mesh; the rest came from cutters.
-      const fromMesh = fromMeshOf[i];
+      // Outside faces (by material slot), then the cut faces.
+      const slotOf = slotsOf[i], slots = outsideMaterials.length;
+      const start = new Uint32Array(slots + 2);
+      for (let t = 0; t < nt; ++t) ++start[(slotOf[t] < 0 ? slots : slotOf[t]) + 1];
+      for (let k = 0; k <= slots; ++k) start[k + 1] += start[k];
       const order = new Uint32Array(nt);
-      let outsideCount = 0;
-      for (let t = 0; t < nt; ++t) if (fromMesh[t]) order[outsideCount++] = t;
-      for (let t = 0, at = outsideCount; t < nt; ++t) if (!fromMesh[t]) order[at++] = t;
+      const fill = start.slice(0, slots + 1);
+      for (let t = 0; t < nt; ++t) order[fill[slotOf[t] < 0 ? slots : slotOf[t]]++] = t;
+      const outsideCount = start[slots];
       // Cut faces: area-weighted normals shared by the cut faces around a vertex, kept flat where
       // two cut surfaces meet at more than 45 degrees (crossing cracks keep their edge).
       const cutNormal = new Float64Array(nv * 3);
@@ -644,7 +699,7 @@ export function fractureMesh(mesh, options = {}) {
         const vx = P[c] - P[a], vy = P[c + 1] - P[a + 1], vz = P[c + 2] - P[a + 2];
         const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
         faceNormal[3 * t] = nx; faceNormal[3 * t + 1] = ny; faceNormal[3 * t + 2] = nz;
-        if (fromMesh[t]) continue;
+        if (slotOf[t] >= 0) continue;
         for (let k = 0; k < 3; ++k) {
           const v = 3 * T[3 * t + k];
           cutNormal[v] += nx; cutNormal[v + 1] += ny; cutNormal[v + 2] += nz;
@@ -666,7 +721,7 @@ export function fractureMesh(mesh, options = {}) {
       }
       for (let slot = 0; slot < nt; ++slot) {
         const t = order[slot];
-        const outside = fromMesh[t] === 1;
+        const outside = slotOf[t] >= 0;
         let fx = faceNormal[3 * t], fy = faceNormal[3 * t + 1], fz = faceNormal[3 * t + 2];
         const fl = Math.hypot(fx, fy, fz);
         if (fl > 0) { fx /= fl; fy /= fl; fz /= fl; }
@@ -708,10 +763,9 @@ export function fractureMesh(mesh, options = {}) {
       g.setAttribute('normal', new BufferAttribute(nor, 3));
       channels.forEach((c, k) => g.setAttribute(c.name, new BufferAttribute(values[k], c.size)));
       g.setAttribute(AO_ATTRIBUTE, new BufferAttribute(occ, 1));
-      g.addGroup(0, outsideCount * 3, 0);
-      g.addGroup(outsideCount * 3, (nt - outsideCount) * 3, 1);
+      for (let k = 0; k <= slots; ++k) g.addGroup(3 * start[k], 3 * (start[k + 1] - start[k]), k);
       g.computeBoundingSphere();
-      const materials = [outsideMaterial, inner];
+      const materials = [...outsideMaterials, inner];
       const fragment = new Mesh(g, materials);
       fragment.name = `fragment_${String(i).padStart(Math.max(3, String(out.length - 1).length), '0')}`;
       const d = new Vector3(centroid[0] - inputVolume.centroid[0], centroid[1] - inputVolume.centroid[1], centroid[2] - inputVolume.centroid[2]);

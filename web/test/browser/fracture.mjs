@@ -39,29 +39,30 @@ function volumeOf(pos, tri) {
 
 const pad4 = (n) => (n + 3) & ~3;
 
-// A GLB of one primitive: POSITION (float32, as given), u32 indices and `attributes`
-// ({ NAME: { type: 'VEC2'|..., componentType, normalized, data: TypedArray } }), one node, one
-// vertex-coloured material.
-function writeAttributedGlb(file, { positions, triangles, attributes }) {
-  const n = positions.length / 3;
-  const min = [0, 1, 2].map((k) => Math.min(...positions.filter((_, i) => i % 3 === k)));
-  const max = [0, 1, 2].map((k) => Math.max(...positions.filter((_, i) => i % 3 === k)));
-  const parts = [
-    { data: positions, accessor: { componentType: 5126, count: n, type: 'VEC3', min, max }, target: 34962 },
-    { data: Uint32Array.from(triangles), accessor: { componentType: 5125, count: triangles.length, type: 'SCALAR' }, target: 34963 },
-  ];
-  const primitive = { attributes: { POSITION: 0 }, indices: 1, material: 0 };
-  for (const [name, a] of Object.entries(attributes)) {
-    primitive.attributes[name] = parts.length;
-    parts.push({ data: a.data, accessor: { componentType: a.componentType, normalized: a.normalized || undefined, count: n, type: a.type }, target: 34962 });
+// A GLB of one mesh of `primitives` ([{ positions, triangles, attributes, material }], POSITION
+// float32 as given, u32 indices, `attributes` { NAME: { type: 'VEC2'|..., componentType,
+// normalized, data: TypedArray } }), one node, `materials` (names: white PBR materials).
+function writeAttributedGlb(file, { primitives, materials }) {
+  const parts = [], meshPrimitives = [];
+  for (const { positions, triangles, attributes, material } of primitives) {
+    const n = positions.length / 3;
+    const min = [0, 1, 2].map((k) => Math.min(...positions.filter((_, i) => i % 3 === k)));
+    const max = [0, 1, 2].map((k) => Math.max(...positions.filter((_, i) => i % 3 === k)));
+    const primitive = { attributes: { POSITION: parts.length }, indices: parts.length + 1, material };
+    parts.push({ data: positions, accessor: { componentType: 5126, count: n, type: 'VEC3', min, max }, target: 34962 });
+    parts.push({ data: Uint32Array.from(triangles), accessor: { componentType: 5125, count: triangles.length, type: 'SCALAR' }, target: 34963 });
+    for (const [name, a] of Object.entries(attributes)) {
+      primitive.attributes[name] = parts.length;
+      parts.push({ data: a.data, accessor: { componentType: a.componentType, normalized: a.normalized || undefined, count: n, type: a.type }, target: 34962 });
+    }
+    meshPrimitives.push(primitive);
   }
   const bufferViews = [], accessors = [];
   let at = 0;
   for (const [i, part] of parts.entries()) {
-    const bytes = part.data.byteLength;
-    bufferViews.push({ buffer: 0, byteOffset: at, byteLength: bytes, target: part.target });
+    bufferViews.push({ buffer: 0, byteOffset: at, byteLength: part.data.byteLength, target: part.target });
     accessors.push({ bufferView: i, ...part.accessor });
-    at = pad4(at + bytes);
+    at = pad4(at + part.data.byteLength);
   }
   const bin = Buffer.alloc(at);
   for (const [i, part] of parts.entries()) Buffer.from(part.data.buffer, part.data.byteOffset, part.data.byteLength).copy(bin, bufferViews[i].byteOffset);
@@ -70,8 +71,8 @@ function writeAttributedGlb(file, { positions, triangles, attributes }) {
     scene: 0,
     scenes: [{ nodes: [0] }],
     nodes: [{ mesh: 0, name: 'object' }],
-    meshes: [{ name: 'object', primitives: [primitive] }],
-    materials: [{ name: 'surface', pbrMetallicRoughness: { baseColorFactor: [1, 1, 1, 1], metallicFactor: 0, roughnessFactor: 0.7 } }],
+    meshes: [{ name: 'object', primitives: meshPrimitives }],
+    materials: materials.map((name) => ({ name, pbrMetallicRoughness: { baseColorFactor: [1, 1, 1, 1], metallicFactor: 0, roughnessFactor: 0.7 } })),
     buffers: [{ byteLength: bin.length }],
     bufferViews,
     accessors,
@@ -89,7 +90,9 @@ function writeAttributedGlb(file, { positions, triangles, attributes }) {
 // The attributes of the split cube below, at a point p of its face f (0 +x, 1 -x, 2 +y, 3 -y,
 // 4 +z, 5 -z), each affine in p on a face and different across every edge: the expectation for
 // any outside point of a fragment. Face f's in-plane axes (a, b) are the other two, ascending.
-function cubeAttributes(p, f) {
+// lid: the +-z faces are a primitive of their own with NORMAL, TEXCOORD_0 and a float VEC3 COLOR_0
+// only: the others' defaults there (tangent null: any unit perpendicular of the normal, w = +1).
+function cubeAttributes(p, f, lid) {
   const axis = f >> 1, sign = f & 1 ? -1 : 1;
   const [a, b] = [0, 1, 2].filter((k) => k !== axis);
   const normal = [0, 0, 0];
@@ -97,7 +100,7 @@ function cubeAttributes(p, f) {
   const tangent = [0, 0, 0, sign];  // xyz = e_a + 0.5 p_a e_b: affine, so not unit inside a face
   tangent[a] = 1;
   tangent[b] = 0.5 * p[a];
-  return {
+  const values = {
     normal,
     tangent,
     uv: [p[a] + 3 * f, p[b]],
@@ -107,62 +110,74 @@ function cubeAttributes(p, f) {
     color: [(120 * (p[0] + 1)) / 255, (120 * (p[1] + 1)) / 255, (120 * (p[2] + 1)) / 255, (120 * (1 - p[1])) / 255],
     weight: p[0] - p[1] + 2 * p[2],
   };
+  if (!lid || f < 4) return values;
+  return { ...values, tangent: null, uv1: [0, 0], color: [...values.color.slice(0, 3), 1], weight: 0 };
 }
 
 // The cube of `mesh` (readObj of data/meshes/cube.obj) with its vertices split per face (every
 // edge a seam and a hard edge) and NORMAL, TANGENT (w = -1 on the -x, -y, -z faces), TEXCOORD_0,
-// TEXCOORD_1, COLOR_0 (normalized u8 VEC4) and _WEIGHT from cubeAttributes().
-function attributedCube(mesh) {
-  const key = new Map(), positions = [], faces = [], triangles = [];
+// TEXCOORD_1, COLOR_0 (normalized u8 VEC4) and _WEIGHT from cubeAttributes(). lid: the +-z faces
+// as a second primitive (material 1) with NORMAL, TEXCOORD_0 and COLOR_0 (float VEC3) only.
+function attributedCube(mesh, lid = false) {
+  const primitives = [0, 1].map(() => ({ key: new Map(), positions: [], faces: [], triangles: [] }));
   for (let t = 0; t < mesh.triangles.length; t += 3) {
     const P = [0, 1, 2].map((k) => [0, 1, 2].map((d) => mesh.positions[3 * mesh.triangles[t + k] + d]));
     const e1 = P[1].map((x, d) => x - P[0][d]), e2 = P[2].map((x, d) => x - P[0][d]);
     const n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
     const axis = [0, 1, 2].reduce((m, k) => (Math.abs(n[k]) > Math.abs(n[m]) ? k : m), 0);
     const f = 2 * axis + (n[axis] < 0 ? 1 : 0);
+    const q = primitives[lid && f >= 4 ? 1 : 0];
     for (let k = 0; k < 3; ++k) {
       const id = `${mesh.triangles[t + k]}/${f}`;
-      if (!key.has(id)) { key.set(id, faces.length); faces.push(f); positions.push(...P[k]); }
-      triangles.push(key.get(id));
+      if (!q.key.has(id)) { q.key.set(id, q.faces.length); q.faces.push(f); q.positions.push(...P[k]); }
+      q.triangles.push(q.key.get(id));
     }
   }
-  const n = faces.length;
-  const normal = new Float32Array(3 * n), tangent = new Float32Array(4 * n), uv = new Float32Array(2 * n), uv1 = new Float32Array(2 * n);
-  const color = new Uint8Array(4 * n), weight = new Float32Array(n);
-  for (let v = 0; v < n; ++v) {
-    const a = cubeAttributes(positions.slice(3 * v, 3 * v + 3), faces[v]);
-    normal.set(a.normal, 3 * v);
-    tangent.set(a.tangent, 4 * v);
-    uv.set(a.uv, 2 * v);
-    uv1.set(a.uv1, 2 * v);
-    color.set(a.color.map((c) => Math.round(c * 255)), 4 * v);
-    weight[v] = a.weight;
-  }
   return {
-    positions: Float32Array.from(positions),
-    triangles: Uint32Array.from(triangles),
-    attributes: {
-      NORMAL: { type: 'VEC3', componentType: 5126, data: normal },
-      TANGENT: { type: 'VEC4', componentType: 5126, data: tangent },
-      TEXCOORD_0: { type: 'VEC2', componentType: 5126, data: uv },
-      TEXCOORD_1: { type: 'VEC2', componentType: 5126, data: uv1 },
-      COLOR_0: { type: 'VEC4', componentType: 5121, normalized: true, data: color },
-      _WEIGHT: { type: 'SCALAR', componentType: 5126, data: weight },
-    },
+    materials: lid ? ['surface', 'lid'] : ['surface'],
+    primitives: primitives.filter((q) => q.faces.length > 0).map((q, material) => {
+      const n = q.faces.length;
+      const normal = new Float32Array(3 * n), tangent = new Float32Array(4 * n), uv = new Float32Array(2 * n), uv1 = new Float32Array(2 * n);
+      const color = new Uint8Array(4 * n), color3 = new Float32Array(3 * n), weight = new Float32Array(n);
+      for (let v = 0; v < n; ++v) {
+        const a = cubeAttributes(q.positions.slice(3 * v, 3 * v + 3), q.faces[v], false);
+        normal.set(a.normal, 3 * v);
+        tangent.set(a.tangent, 4 * v);
+        uv.set(a.uv, 2 * v);
+        uv1.set(a.uv1, 2 * v);
+        color.set(a.color.map((c) => Math.round(c * 255)), 4 * v);
+        color3.set(a.color.slice(0, 3), 3 * v);
+        weight[v] = a.weight;
+      }
+      const attributes = material === 0 ? {
+        NORMAL: { type: 'VEC3', componentType: 5126, data: normal },
+        TANGENT: { type: 'VEC4', componentType: 5126, data: tangent },
+        TEXCOORD_0: { type: 'VEC2', componentType: 5126, data: uv },
+        TEXCOORD_1: { type: 'VEC2', componentType: 5126, data: uv1 },
+        COLOR_0: { type: 'VEC4', componentType: 5121, normalized: true, data: color },
+        _WEIGHT: { type: 'SCALAR', componentType: 5126, data: weight },
+      } : {
+        NORMAL: { type: 'VEC3', componentType: 5126, data: normal },
+        TEXCOORD_0: { type: 'VEC2', componentType: 5126, data: uv },
+        COLOR_0: { type: 'VEC3', componentType: 5126, data: color3 },
+      };
+      return { positions: Float32Array.from(q.positions), triangles: Uint32Array.from(q.triangles), attributes, material };
+    }),
   };
 }
 
-// Fractures the attributed cube in the page and measures every outside corner against
-// cubeAttributes() (passed in as source text) and every cut corner against the documented values.
-async function attributedInPage([u, cubeAttributesSource]) {
+// Fractures the attributed cube in the page (through its three.js mesh `meshIndex`) and measures
+// every outside corner against cubeAttributes() (passed in as source text) and its material, and
+// every cut corner against the documented values.
+async function attributedInPage([u, cubeAttributesSource, lid, meshIndex]) {
   const cubeAttributes = (0, eval)(`(${cubeAttributesSource})`);
   const h = await window.harness;
   const gltf = await h.loadGltf(u);
   const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
-  const group = h.fractureMesh(found.meshes[0], { meshbits: h.meshbits, manifold: h.manifold });
+  const group = h.fractureMesh(found.meshes[meshIndex], { meshbits: h.meshbits, manifold: h.manifold });
   const r = {
     fragments: group.children.length, names: group.userData.meshbits.attributes, attributeSets: [],
-    outsideCorners: 0, edgeCorners: 0, worst: {}, tangentW: 0, badW: 0,
+    meshes: found.meshes.length, outsideCorners: 0, edgeCorners: 0, worst: {}, tangentW: 0, badW: 0, lidCorners: 0, wrongMaterial: 0, materials: [],
     cutCorners: 0, cutColorNotWhite: 0, cutUv1NotUv: 0, cutWeightNotZero: 0, cutTangentLength: 0, cutTangentNormal: 0, cutBadW: 0,
     crackFaces: 0, crackTangentVsGradient: 0, crackHandedness: 0,
   };
@@ -173,7 +188,10 @@ async function attributedInPage([u, cubeAttributesSource]) {
     const A = (n) => g.getAttribute(n);
     const pos = A('position'), nor = A('normal'), tan = A('tangent'), uv = A('uv'), uv1 = A('uv1'), col = A('color'), wt = A('_weight');
     const P = (i) => [pos.getX(i), pos.getY(i), pos.getZ(i)];
-    const outside = g.groups[0].count;
+    const cutGroup = g.groups[g.groups.length - 1], outside = cutGroup.start;
+    r.materials.push(f.material.map((m) => m.name).join(' '));
+    if (cutGroup.materialIndex !== f.material.length - 1) ++r.wrongMaterial;
+    const materialAt = (c) => f.material[g.groups.find((q) => c >= q.start && c < q.start + q.count).materialIndex].name;
     for (let c = 0; c < pos.count; c += 3) {
       const Q = [P(c), P(c + 1), P(c + 2)];
       const e1 = Q[1].map((x, d) => x - Q[0][d]), e2 = Q[2].map((x, d) => x - Q[0][d]);
@@ -182,14 +200,21 @@ async function attributedInPage([u, cubeAttributesSource]) {
       if (c < outside) {
         const axis = [0, 1, 2].reduce((m, k) => (Math.abs(n[k]) > Math.abs(n[m]) ? k : m), 0);
         const face = 2 * axis + (n[axis] < 0 ? 1 : 0);
+        if (materialAt(c) !== (lid && face >= 4 ? 'lid' : 'surface')) ++r.wrongMaterial;
         for (let k = 0; k < 3; ++k) {
-          const i = c + k, p = Q[k], want = cubeAttributes(p, face);
+          const i = c + k, p = Q[k], want = cubeAttributes(p, face, lid);
           ++r.outsideCorners;
           if (p.filter((x) => Math.abs(Math.abs(x) - 1) < 1e-6).length >= 2) ++r.edgeCorners;  // on a seam
           worse('normal', Math.max(...want.normal.map((x, d) => Math.abs(nor.getComponent(i, d) - x))));
-          const tl = Math.hypot(want.tangent[0], want.tangent[1], want.tangent[2]);
-          worse('tangent', Math.max(...[0, 1, 2].map((d) => Math.abs(tan.getComponent(i, d) - want.tangent[d] / tl))));
-          if (tan.getW(i) !== want.tangent[3]) ++r.badW;
+          if (want.tangent) {
+            const tl = Math.hypot(want.tangent[0], want.tangent[1], want.tangent[2]);
+            worse('tangent', Math.max(...[0, 1, 2].map((d) => Math.abs(tan.getComponent(i, d) - want.tangent[d] / tl))));
+          } else {  // a default: unit, perpendicular to the normal
+            ++r.lidCorners;
+            const t = [tan.getX(i), tan.getY(i), tan.getZ(i)];
+            worse('tangent', Math.max(Math.abs(Math.hypot(...t) - 1), Math.abs(t[0] * want.normal[0] + t[1] * want.normal[1] + t[2] * want.normal[2])));
+          }
+          if (tan.getW(i) !== (want.tangent ? want.tangent[3] : 1)) ++r.badW;
           if (tan.getW(i) === -1) ++r.tangentW;
           worse('uv', Math.max(Math.abs(uv.getX(i) - want.uv[0]), Math.abs(uv.getY(i) - want.uv[1])));
           worse('uv1', Math.max(Math.abs(uv1.getX(i) - want.uv1[0]), Math.abs(uv1.getY(i) - want.uv1[1])));
@@ -233,6 +258,7 @@ async function attributedInPage([u, cubeAttributesSource]) {
     }
   }
   r.attributeSets = [...new Set(r.attributeSets)];
+  r.materials = [...new Set(r.materials)];
   return r;
 }
 
@@ -271,9 +297,11 @@ describe('fracture in the browser', () => {
     { // Every kind of vertex attribute, seams and hard edges at every cube edge (attributedCube()).
       const recipe = path.join(recipeDir, 'cube_crack_flat.json');
       const mesh = readObj(path.resolve(recipeDir, JSON.parse(readFileSync(recipe, 'utf8')).mesh));
-      const plain = path.join(tmp.dir, 'attributed_plain.glb');
-      writeAttributedGlb(plain, attributedCube(mesh));
-      meshbits('encode-fracture', plain, recipe, '-o', path.join(tmp.dir, 'attributed.glb'), '-q');
+      for (const lid of [false, true]) {  // one primitive; the +-z faces a second one
+        const plain = path.join(tmp.dir, `attributed${lid ? '_lid' : ''}_plain.glb`);
+        writeAttributedGlb(plain, attributedCube(mesh, lid));
+        meshbits('encode-fracture', plain, recipe, '-o', path.join(tmp.dir, `attributed${lid ? '_lid' : ''}.glb`), '-q');
+      }
     }
     const session = await sessionReady;
     session.mount('/inputs-fracture/', tmp.dir);
@@ -380,9 +408,11 @@ describe('fracture in the browser', () => {
   });
 
   test('every vertex attribute comes through: outside faces interpolated (seams split, unit vectors renormalised), cut faces documented', { skip }, async () => {
-    const r = await page.evaluate(attributedInPage, ['/inputs-fracture/attributed.glb', cubeAttributes.toString()]);
+    const r = await page.evaluate(attributedInPage, ['/inputs-fracture/attributed.glb', cubeAttributes.toString(), false, 0]);
     assert.deepEqual(errors, []);
     assert.equal(r.fragments, 4);
+    assert.deepEqual(r.materials, ['surface interior']);
+    assert.equal(r.wrongMaterial, 0);
     assert.deepEqual(r.names, ['normal', 'tangent', 'uv', 'uv1', 'color', '_weight'], 'carried attributes in property order');
     assert.deepEqual(r.attributeSets, ['_weight color meshbitsAO normal position tangent uv uv1'], 'every fragment has every attribute');
     // Outside faces: each corner has its own face's affine values at its position (at the 600+
@@ -405,6 +435,24 @@ describe('fracture in the browser', () => {
     assert.ok(r.crackTangentVsGradient <= 1e-4, `crack tangents differ from the direction of increasing u by up to ${r.crackTangentVsGradient}`);
     assert.equal(r.crackHandedness, 0, 'tangent w gives the direction of increasing v');
   });
+
+  for (const meshIndex of [0, 1])
+    test(`a file of two primitives (fractured through its mesh ${meshIndex}): each outside face has its own primitive's attributes, defaults where it has none, and its material`, { skip }, async () => {
+      const r = await page.evaluate(attributedInPage, ['/inputs-fracture/attributed_lid.glb', cubeAttributes.toString(), true, meshIndex]);
+      assert.deepEqual(errors, []);
+      assert.equal(r.meshes, 2);
+      assert.equal(r.fragments, 4);
+      assert.deepEqual(r.names, ['normal', 'tangent', 'uv', 'uv1', 'color', '_weight'], 'the union of the primitives\' attributes');
+      assert.deepEqual(r.materials, [meshIndex === 0 ? 'surface lid interior' : 'lid surface interior'], 'this mesh\'s material first, then the other primitive\'s, then the interior');
+      assert.equal(r.wrongMaterial, 0, 'every outside face has its primitive\'s material');
+      assert.ok(r.lidCorners > 100 && r.outsideCorners - r.lidCorners > 100, `${r.lidCorners} of ${r.outsideCorners} outside corners on the lid primitive`);
+      // The lid primitive has no TANGENT, TEXCOORD_1, _WEIGHT, and a VEC3 colour: there the
+      // defaults (a unit tangent perpendicular to the normal, w = +1; (0, 0); 0; alpha 1).
+      for (const [k, worst] of Object.entries(r.worst)) assert.ok(worst <= 1e-5, `outside ${k} differs from the expected by up to ${worst}`);
+      assert.equal(r.badW, 0);
+      assert.equal(r.cutColorNotWhite + r.cutUv1NotUv + r.cutWeightNotZero + r.cutBadW + r.crackHandedness, 0);
+      assert.ok(r.cutTangentLength <= 1e-5 && r.cutTangentNormal <= 1e-5 && r.crackTangentVsGradient <= 1e-4);
+    });
 
   test('skinned or morphed meshes are refused unless restPose: true', { skip }, async () => {
     const got = await page.evaluate(async (u) => {

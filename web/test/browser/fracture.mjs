@@ -262,6 +262,94 @@ async function attributedInPage([u, cubeAttributesSource, lid, meshIndex]) {
   return r;
 }
 
+// A mesh (readObj) with smooth normals, a tangent perpendicular to each ((0, 1, 0) x n, w = +1)
+// and TEXCOORD_0 = (x, y), for writeAttributedGlb().
+function tangentMesh(mesh) {
+  const n = mesh.positions.length / 3, normal = new Float32Array(3 * n), tangent = new Float32Array(4 * n), uv = new Float32Array(2 * n);
+  for (let t = 0; t < mesh.triangles.length; t += 3) {
+    const [a, b, c] = [0, 1, 2].map((k) => mesh.triangles[t + k]);
+    const e1 = [0, 1, 2].map((k) => mesh.positions[3 * b + k] - mesh.positions[3 * a + k]);
+    const e2 = [0, 1, 2].map((k) => mesh.positions[3 * c + k] - mesh.positions[3 * a + k]);
+    const cr = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+    for (const v of [a, b, c]) for (let k = 0; k < 3; ++k) normal[3 * v + k] += cr[k];
+  }
+  for (let v = 0; v < n; ++v) {
+    const N = [0, 1, 2].map((k) => normal[3 * v + k]), l = Math.hypot(...N) || 1;
+    normal.set(N.map((x) => x / l), 3 * v);
+    const T = [N[2], 0, -N[0]], tl = Math.hypot(...T);
+    tangent.set(tl > 1e-6 ? [T[0] / tl, 0, T[2] / tl, 1] : [1, 0, 0, 1], 4 * v);
+    uv.set([mesh.positions[3 * v], mesh.positions[3 * v + 1]], 2 * v);
+  }
+  return {
+    materials: ['surface'],
+    primitives: [{
+      positions: mesh.positions, triangles: mesh.triangles, material: 0, attributes: {
+        NORMAL: { type: 'VEC3', componentType: 5126, data: normal },
+        TANGENT: { type: 'VEC4', componentType: 5126, data: tangent },
+        TEXCOORD_0: { type: 'VEC2', componentType: 5126, data: uv },
+      },
+    }],
+  };
+}
+
+// Fractures the GLB in the page and compares every cut corner's tangent with the direction of
+// increasing u of its face's interior UVs (the gradient of u over the face, made perpendicular to
+// the corner's normal), on faces big enough for float32 UVs to give that gradient to ~1e-5, and
+// checks (n x t) w against the gradient of v. Returns the worst, 99th percentile and median angle
+// (radians) and counts; outside corners: tangents not unit, the set of w values.
+async function cutTangentsInPage(u) {
+  const h = await window.harness;
+  const gltf = await h.loadGltf(u);
+  const found = await h.applyMeshbits(gltf, { meshbits: h.meshbits });
+  const group = h.fractureMesh(found.meshes[0], { meshbits: h.meshbits, manifold: h.manifold });
+  const r = { fragments: group.children.length, faces: 0, checked: 0, worstAngle: 0, angles: [], handedness: 0, notUnit: 0, notPerpendicular: 0, outsideNotUnit: 0, outsideW: new Set() };
+  for (const f of group.children) {
+    const g = f.geometry, pos = g.getAttribute('position'), nor = g.getAttribute('normal'), tan = g.getAttribute('tangent'), uv = g.getAttribute('uv');
+    const cut = g.groups[g.groups.length - 1];
+    const V = (a, i) => [a.getX(i), a.getY(i), a.getZ(i)];
+    const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    for (let i = 0; i < cut.start; ++i) {
+      if (Math.abs(Math.hypot(...V(tan, i)) - 1) > 1e-5) ++r.outsideNotUnit;
+      r.outsideW.add(tan.getW(i));
+    }
+    for (let c = cut.start; c < cut.start + cut.count; c += 3) {
+      ++r.faces;
+      const P = [V(pos, c), V(pos, c + 1), V(pos, c + 2)];
+      const e1 = P[1].map((x, d) => x - P[0][d]), e2 = P[2].map((x, d) => x - P[0][d]);
+      for (let k = 0; k < 3; ++k) {
+        const t = V(tan, c + k), n = V(nor, c + k);
+        if (Math.abs(Math.hypot(...t) - 1) > 1e-5) ++r.notUnit;
+        if (Math.abs(dot(t, n)) > 1e-5) ++r.notPerpendicular;
+      }
+      const a11 = dot(e1, e1), a12 = dot(e1, e2), a22 = dot(e2, e2), det = a11 * a22 - a12 * a12;
+      const side = Math.sqrt(Math.max(a11, a22));
+      if (!(Math.sqrt(det) > 1e-3 * side * side && side > 0.02)) continue;  // not a sliver, not tiny
+      const grad = (get) => {
+        const d1 = get(c + 1) - get(c), d2 = get(c + 2) - get(c);
+        const x = (d1 * a22 - d2 * a12) / det, y = (d2 * a11 - d1 * a12) / det;
+        return e1.map((e, d) => x * e + y * e2[d]);
+      };
+      const gu = grad((i) => uv.getX(i)), gv = grad((i) => uv.getY(i));
+      ++r.checked;
+      for (let k = 0; k < 3; ++k) {
+        const t = V(tan, c + k), n = V(nor, c + k);
+        const q = gu.map((x, d) => x - dot(gu, n) * n[d]), ql = Math.hypot(...q);
+        const angle = Math.acos(Math.min(1, dot(q, t) / ql));
+        r.worstAngle = Math.max(r.worstAngle, angle);
+        r.angles.push(angle);
+        const b = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
+        if (tan.getW(c + k) * dot(b, gv) <= 0) ++r.handedness;
+      }
+    }
+  }
+  r.angles.sort((a, b) => a - b);
+  r.p99 = r.angles[Math.floor(0.99 * r.angles.length)];
+  r.median = r.angles[r.angles.length >> 1];
+  delete r.angles;
+  r.outsideW = [...r.outsideW].sort();
+  return r;
+}
+
 describe('fracture in the browser', () => {
   before(async () => {
     if (skip) return;
@@ -297,6 +385,13 @@ describe('fracture in the browser', () => {
     { // Every kind of vertex attribute, seams and hard edges at every cube edge (attributedCube()).
       const recipe = path.join(recipeDir, 'cube_crack_flat.json');
       const mesh = readObj(path.resolve(recipeDir, JSON.parse(readFileSync(recipe, 'utf8')).mesh));
+      // Cut-face tangents of a cylinder and a noise volume (the interior mappings other than a plane).
+      const sphereRecipe = path.join(recipeDir, 'sphere_cylinder.json');
+      const sphere = readObj(path.resolve(recipeDir, JSON.parse(readFileSync(sphereRecipe, 'utf8')).mesh));
+      writeAttributedGlb(path.join(tmp.dir, 'tangent_sphere_plain.glb'), tangentMesh(sphere));
+      meshbits('encode-fracture', path.join(tmp.dir, 'tangent_sphere_plain.glb'), sphereRecipe, '-o', path.join(tmp.dir, 'tangent_sphere_cylinder.glb'), '-q');
+      writeAttributedGlb(path.join(tmp.dir, 'attributed_rock_plain.glb'), attributedCube(mesh));
+      meshbits('encode-fracture', path.join(tmp.dir, 'attributed_rock_plain.glb'), path.join(recipeDir, 'rock_volume.json'), '-o', path.join(tmp.dir, 'attributed_rock.glb'), '-q');
       for (const lid of [false, true]) {  // one primitive; the +-z faces a second one
         const plain = path.join(tmp.dir, `attributed${lid ? '_lid' : ''}_plain.glb`);
         writeAttributedGlb(plain, attributedCube(mesh, lid));
@@ -453,6 +548,29 @@ describe('fracture in the browser', () => {
       assert.equal(r.cutColorNotWhite + r.cutUv1NotUv + r.cutWeightNotZero + r.cutBadW + r.crackHandedness, 0);
       assert.ok(r.cutTangentLength <= 1e-5 && r.cutTangentNormal <= 1e-5 && r.crackTangentVsGradient <= 1e-4);
     });
+
+  test('cut-face tangents follow the interior mapping of a cylinder and of a volume', { skip }, async () => {
+    const cyl = await page.evaluate(cutTangentsInPage, '/inputs-fracture/tangent_sphere_cylinder.glb');
+    const vol = await page.evaluate(cutTangentsInPage, '/inputs-fracture/attributed_rock.glb');
+    assert.deepEqual(errors, []);
+    for (const r of [cyl, vol]) {
+      assert.equal(r.fragments, 2);
+      assert.ok(r.checked > 1000, `${r.checked} of ${r.faces} cut faces checked`);
+      assert.equal(r.notUnit + r.notPerpendicular + r.outsideNotUnit, 0, 'unit tangents perpendicular to their normals');
+    }
+    assert.deepEqual(cyl.outsideW, [1]);
+    assert.deepEqual(vol.outsideW, [-1, 1]);
+    // The cylinder's (angle x radius, t): the tangent is the face's direction of increasing u
+    // (measured: worst 0.034 rad, 99% within 5e-4) and w gives increasing v everywhere.
+    assert.ok(cyl.worstAngle <= 0.05 && cyl.p99 <= 2e-3, `cylinder: tangent vs increasing u up to ${cyl.worstAngle} rad (99%: ${cyl.p99})`);
+    assert.equal(cyl.handedness, 0);
+    // The volume's box projection: the native tangent is the projection axis made perpendicular to
+    // the corner's smooth normal, which on the lumpy surface leaves the face's own gradient of u by
+    // up to 0.76 rad (median 0.03, 99% within 0.32; w against the face's v on 6 of 70k corners):
+    // docs/web.md, "Attributes". Checked: it is the u direction, not v or anything else.
+    assert.ok(vol.median <= 0.06 && vol.p99 <= 0.45, `volume: tangent vs increasing u, median ${vol.median} rad, 99% ${vol.p99}`);
+    assert.ok(vol.handedness <= 20, `volume: ${vol.handedness} corners with w against the face's v`);
+  });
 
   test('skinned or morphed meshes are refused unless restPose: true', { skip }, async () => {
     const got = await page.evaluate(async (u) => {

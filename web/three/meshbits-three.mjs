@@ -593,7 +593,7 @@ export function fractureMesh(mesh, options = {}) {
     return false;
   };
   const boxOfManifold = (m) => { const b = m.boundingBox(); return { min: [...b.min], max: [...b.max] }; };
-  // Attributes: outside faces take the drawn mesh's through manifold's vertex properties
+  // Attributes: outside faces take their primitive's through manifold's vertex properties
   // (solidOf); cut faces' uv sets and tangents come from the native interior mapping
   // (p.fragmentAttributes(), docs/fragments.md).
   const hasTangent = channels.some((c) => c.kind === 'tangent');

@@ -102,7 +102,9 @@ Result<void> check_solid(const SolidMesh& s, const BooleanEngine& engine, std::s
   auto pairs = engine.find_self_intersections(s);
   if (!pairs)
     return Error{pairs.status(), std::string(what).append(": ").append(pairs.error().message)};
-  if (!pairs->empty())
+  if (!pairs->empty()) {
+    // The advice for a cutter (its parameters) is no advice for a mesh or one of its parts.
+    const bool input = what == "mesh" || what.starts_with("part ");
     return bad(
         what,
         std::string("intersects itself (triangles ")
@@ -112,8 +114,10 @@ Result<void> check_solid(const SolidMesh& s, const BooleanEngine& engine, std::s
             .append(", ")
             .append(std::to_string(pairs->size()))
             .append(pairs->size() == 1 ? " pair)" : " pairs)"),
-        "remove the self-intersections, e.g. MeshLab or PMP::autorefine; for a cutter, reduce its "
-        "displacement strength or raise its quality");
+        input ? "remove the self-intersections, e.g. MeshLab or PMP::autorefine"
+              : "remove the self-intersections, e.g. MeshLab or PMP::autorefine; for a cutter, "
+                "reduce its displacement strength or raise its quality");
+  }
   return {};
 }
 

@@ -350,8 +350,10 @@ TEST(FractureCli, SurfaceModeCutsAnOpenMeshAndRepairsAreReported) {
   EXPECT_EQ(meshbits({"fracture", enc, "-o", glb}).code, 2);
   r = meshbits({"fracture", enc, "-o", glb, "--surface", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("not closed solids and are cut as open surfaces"), std::string::npos)
+  EXPECT_NE(r.err.find("the mesh is not a closed solid and is cut as an open surface"), std::string::npos)
       << r.err;
+  EXPECT_EQ(r.err.find("fragments sum to"), std::string::npos) << r.err;  // no volume: open pieces
+  EXPECT_EQ(r.err.find("for a cutter"), std::string::npos) << r.err;  // advice for cutters only
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["repair"]["surface_parts"], 1);
   ASSERT_EQ(j["fragments"].size(), 2u);
@@ -360,6 +362,17 @@ TEST(FractureCli, SurfaceModeCutsAnOpenMeshAndRepairsAreReported) {
     EXPECT_EQ(f["interior_triangles"], 0);
   }
   expect_valid_gltf(glb);
+  // render --fragments cuts as fracture does: refused as a solid, drawn with --surface.
+  const std::string png = (dir / "f.png").string();
+  r = meshbits({"render", enc, "-o", png, "--fragments", "--size", "64"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--surface"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(png));
+  r = meshbits({"render", enc, "-o", png, "--fragments", "--surface", "--size", "64"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 fragments"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(png));
+  EXPECT_EQ(meshbits({"render", enc, "-o", png, "--surface", "--overwrite"}).code, 1);  // needs --fragments
 
   // A closed cube with a duplicated triangle: repaired, reported, sealed.
   Mesh dup = generate::cube(4);

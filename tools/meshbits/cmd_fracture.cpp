@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -67,7 +68,7 @@ std::string repair_summary(const MeshRepairReport& r) {
   item(r.duplicate_triangles, "duplicate triangles removed");
   item(r.degenerate_triangles, "repeated-vertex triangles removed");
   item(r.flipped_triangles, "triangles flipped (consistent orientation, closed parts outward)");
-  if (r.parts > 1 || r.surface_parts != 0) {
+  if (r.parts > 1) {  // one part: the surface-mode warning says what it is
     if (!s.empty()) s += "; ";
     s += std::to_string(r.parts);
     s += " parts (";
@@ -96,10 +97,15 @@ void print_repair(const std::string& path, const MeshRepairReport& r, bool quiet
   std::ostringstream o;
   if (const std::string s = repair_summary(r); !s.empty())
     o << "meshbits: " << path << ": repaired: " << s << "\n";
-  if (r.surface_parts != 0)
-    o << "meshbits: warning: " << path << ": " << r.surface_parts << " of " << r.parts
-      << " parts are not closed solids and are cut as open surfaces, without caps ("
+  if (r.surface_parts != 0 && r.parts == 1)
+    o << "meshbits: warning: " << path
+      << ": the mesh is not a closed solid and is cut as an open surface, without caps ("
       << r.surface_reason << ")\n";
+  else if (r.surface_parts != 0)
+    o << "meshbits: warning: " << path << ": " << r.surface_parts << " of " << r.parts
+      << (r.surface_parts == 1 ? " parts is not a closed solid and is cut as an open surface"
+                               : " parts are not closed solids and are cut as open surfaces")
+      << ", without caps (" << r.surface_reason << ")\n";
   std::cerr << o.str();
 }
 
@@ -398,8 +404,13 @@ int run_fracture(const FractureArgs& a) {
       << format_number(d->ms.check_mesh) << ", cutters " << format_number(d->ms.cutters)
       << ", booleans " << format_number(d->ms.fracture) << ", write " << format_number(write_ms)
       << ")\n";
-    o << "  volume " << std::setprecision(9) << d->input_volume << ", fragments sum to "
-      << volume_sum << " (relative difference " << format_number(rel) << ")\n";
+    // Open surface pieces enclose nothing: the volume line is about the solid parts only.
+    const bool any_solid = std::any_of(d->sealed.begin(), d->sealed.end(), [](uint8_t x) { return x != 0; });
+    const bool any_open = std::any_of(d->sealed.begin(), d->sealed.end(), [](uint8_t x) { return x == 0; });
+    if (any_solid)
+      o << "  " << (any_open ? "volume of the solid parts " : "volume ") << std::setprecision(9)
+        << d->input_volume << ", fragments sum to " << volume_sum << " (relative difference "
+        << format_number(rel) << ")\n";
     for (size_t i = 0; i < out.size(); ++i)
       if (d->sealed[i])
         o << "  " << out[i].name << ": volume " << std::setprecision(6) << d->volumes[i] << " ("

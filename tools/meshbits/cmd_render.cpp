@@ -1,5 +1,5 @@
 // meshbits render FILE -o IMAGE.png [--view V] [--size WxH] [--samples N] [--ao[=bake]]
-//   [--fragments [--explode D]] [--texture] [--wireframe [--wire-width W] | --wireframe-free] ...
+//   [--fragments [--explode D] [--surface]] [--texture] [--wireframe [--wire-width W] | --wireframe-free] ...
 // meshbits compare A B [-o DIFF.png] [--json] [--view V] [--size WxH] [--max-pixel-diff N]
 // parse -> call (render(), compare_images(), compare_geometry(): render/render.hpp) -> print.
 #include <nlohmann/json.hpp>
@@ -110,8 +110,8 @@ struct RenderArgs {
   ViewArgs view;
   double explode = 0;
   float wire_width = 1;
-  bool fragments = false, wireframe = false, wireframe_free = false, texture = false, json = false,
-       quiet = false;
+  bool fragments = false, surface = false, wireframe = false, wireframe_free = false, texture = false,
+       json = false, quiet = false;
 };
 
 // What --texture draws: the file's triangles split by material, each part with its base colour
@@ -222,6 +222,7 @@ int run_render(const RenderArgs& a) {
   if (!std::isfinite(a.explode) || std::fabs(a.explode) > 1000)
     return usage_error("--explode must be a finite factor of the mesh's diagonal, at most 1000");
   if (a.explode != 0 && !a.fragments) return usage_error("--explode needs --fragments");
+  if (a.surface && !a.fragments) return usage_error("--surface needs --fragments");
   if (a.texture && a.fragments) return usage_error("--texture and --fragments cannot be combined");
   if (a.wireframe && a.wireframe_free)
     return usage_error("--wireframe and --wireframe-free cannot be combined");
@@ -244,6 +245,7 @@ int run_render(const RenderArgs& a) {
     DecodeFractureOptions fo;
     fo.name = a.name;
     fo.explode = a.explode;
+    fo.surface = a.surface;
     fo.fracture.threads = a.view.threads;
     FractureFailure failure;
     Result<DecodedFracture> d =
@@ -475,6 +477,9 @@ void add_render(CLI::App& app, Commands& out) {
                 "Render the fracture record's fragments in distinct colours (cut faces apart)");
   cmd->add_option("--explode", a->explode,
                   "With --fragments: explode factor of the diagonal, as in meshbits fracture");
+  cmd->add_flag("--surface", a->surface,
+                "With --fragments: cut parts that are not closed solids as open surfaces, as "
+                "'meshbits fracture --surface'");
   cmd->add_option("--name", a->name, "AO or fracture record to use (default: the only one)");
   cmd->add_flag("--texture", a->texture,
                 "Draw the base colour textures (glTF baseColorTexture, OBJ map_Kd) at their UVs");

@@ -48,7 +48,16 @@ class CellTable {
  private:
   size_t slot(uint64_t key) const {
     const size_t mask = keys_.size() - 1;
-    size_t i = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+    // MurmurHash3's 64-bit finalizer: every key bit reaches the low bits. (A multiply and a
+    // fixed shift left the z index of packed (x, y, z) keys, bits 42 and up, out of the slot: keys
+    // differing only in z all probed one chain.)
+    uint64_t h = key;
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ull;
+    h ^= h >> 33;
+    size_t i = static_cast<size_t>(h) & mask;
     while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask;
     return i;
   }

@@ -420,7 +420,9 @@ bool rounded_is_proper(const SolidMesh& m, std::span<const TriangleRange> known 
             static_cast<uint64_t>(z) << 42) +
            1;
   };
-  CellIds ids(4 * nt);
+  // Cells hold several triangles each (2x the median size): a table for nt / 2 that grows when
+  // needed (4 x nt was 6 MB of fresh pages for a 46k-triangle cutter: 13 of its 37 ms).
+  CellIds ids(nt / 2);
   std::vector<uint32_t> tri_start(nt + 1, 0), tri_cells;  // per triangle: its cell ids (CSR)
   tri_cells.reserve(4 * nt);
   for (uint32_t t = 0; t < nt; ++t) {

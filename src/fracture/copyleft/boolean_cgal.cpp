@@ -399,7 +399,7 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersectio
               static_cast<uint64_t>(z) << 42) +
              1;
     };
-    CellMasks cells(2 * nt);
+    CellMasks cells(nt);
     std::vector<uint32_t> huge;
     std::array<int64_t, 6> r{};
     for (uint32_t t = 0; t < nt; ++t) {

@@ -231,7 +231,8 @@ int certified_sign(double a, double b, double c, double d, double e) {
 }
 
 // A certificate that the `sheet` triangles of `m` from `first` on (a plane slab's sheet or back
-// cap fan, a cylinder's end cap: a triangulated disk) meet only in the vertices and edges they share: under the linear map p -> (e1 . p, e2 . p)
+// cap fan, a cylinder's end cap: a triangulated disk) meet only in the vertices and edges they
+// share: under the linear map p -> (e1 . p, e2 . p)
 // (e1, e2 spanning the plane normal to n), every one of them keeps one orientation and the
 // sheet's border maps to a simple closed polygon. Then the map is injective on the sheet (the
 // degree of a point inside the border polygon is 1, and each triangle covering it counts +1), so

@@ -26,6 +26,7 @@ meshbits_add_library(fracture
   src/fracture/cutter_mesh.cpp
   src/fracture/marching_cubes.cpp
   src/fracture/solid_check.cpp
+  src/fracture/proper_pairs.cpp
   src/fracture/fragments.cpp
   src/fracture/fracture_job.cpp
   src/fracture/fracture_surface.cpp

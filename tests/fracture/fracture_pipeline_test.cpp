@@ -367,7 +367,21 @@ TEST(FracturePipeline, EngineErrorsAreReturnedNotFragments) {
   EXPECT_EQ(r2.error().message, "planes[0] (cutter 0): fake engine: split refused");
 
   const FailingEngine test_fails(FailingEngine::Fail::kSelfIntersections);
-  auto r3 = fracture(cube(), slabs(1), test_fails);  // check_solid() of the input
+  // check_solid() of the input: the cube is proved proper without the engine (proper_pairs.hpp),
+  // so the engine's test runs only for a mesh the proof cannot pass, here two overlapping cubes.
+  // (The cube passes its check and fails at the first fragment's repair, which needs the engine.)
+  auto proved = fracture(cube(), slabs(1), test_fails);
+  ASSERT_FALSE(proved.ok());
+  EXPECT_EQ(proved.error().message, "fragment 0: fake engine: test refused");
+  SolidMesh overlapping = cube();
+  {
+    const SolidMesh second = cube();
+    const auto base = static_cast<uint32_t>(overlapping.vertex_count());
+    for (size_t i = 0; i < second.positions.size(); ++i)
+      overlapping.positions.push_back(second.positions[i] + (i % 3 == 0 ? 0.5 : 0.25));
+    for (uint32_t v : second.triangles) overlapping.triangles.push_back(base + v);
+  }
+  auto r3 = fracture(overlapping, slabs(1), test_fails);
   ASSERT_FALSE(r3.ok());
   EXPECT_EQ(r3.error().status, Status::kInvalidMesh);
   EXPECT_EQ(r3.error().message, "mesh: fake engine: test refused");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <random>
 #include <set>
 #include <string>
 #include <tuple>
@@ -525,6 +526,120 @@ TEST(Canonicalize, GivesTheSameBytesForAnyVertexAndTriangleOrderAndKeepsCanonica
   EXPECT_EQ(again.positions, a.positions);
   EXPECT_EQ(again.triangles, a.triangles);
   EXPECT_EQ(again.interior, a.interior);
+}
+
+// check_solid() first tries a conservative floating-point proof (src/fracture/proper_pairs.hpp)
+// and asks the engine only when it fails. Counts the engine's calls, forwarding them to CGAL.
+class CountingEngine final : public BooleanEngine {
+ public:
+  const char* name() const noexcept override { return "counting"; }
+  Result<SplitResult> split(const SolidMesh& mesh, const SolidMesh& cutter) const override {
+    return cgal.split(mesh, cutter);
+  }
+  Result<std::vector<std::pair<uint32_t, uint32_t>>> find_self_intersections(
+      const SolidMesh& solid, const PositionSet* fixed = nullptr) const override {
+    ++tests;
+    return cgal.find_self_intersections(solid, fixed);
+  }
+  bool is_degenerate_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c) const override {
+    return cgal.is_degenerate_triangle(a, b, c);
+  }
+  mutable size_t tests = 0;
+};
+
+// The exact verdict: closed, no zero-area triangle, no intersecting pair (CGAL, no proof).
+bool exactly_proper(const SolidMesh& m) {
+  if (!check_closed(m, "m").ok()) return false;
+  for (size_t t = 0; t < m.triangle_count(); ++t)
+    if (cgal.is_degenerate_triangle(m.vertex(m.triangles[3 * t]), m.vertex(m.triangles[3 * t + 1]),
+                                    m.vertex(m.triangles[3 * t + 2])))
+      return false;
+  auto pairs = cgal.find_self_intersections(m);
+  return pairs.ok() && pairs->empty();
+}
+
+// Soundness of the proof: on 600 random closed meshes check_solid() gives the exact verdict, and
+// a mesh the proof passes (no engine call) is exactly proper. Half are a coarse sphere with a few
+// vertices moved at random by up to 60% of the radius (some fold or cross the surface); the other
+// half move one vertex to just inside or just beyond a triangle on the far side (1e-6, 1e-10 or
+// 1e-13 of the radius from its plane), so that faces nearly touch or barely cross. Both verdicts
+// occur, and the proof passes most proper meshes (else it would not be a fast path).
+TEST(CheckSolid, ProofAgreesWithTheExactTestOnRandomMeshes) {
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  size_t proper = 0, improper = 0, proved = 0, near_proper = 0, near_improper = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    SolidMesh m = solid_from_mesh(gen::sphere(10, 6));
+    const bool near = trial % 2 == 1;
+    if (!near) {
+      const double amount = 0.6 * (trial % 5 + 1) / 5;
+      for (int k = 0; k < 1 + trial % 7; ++k) {
+        const size_t v = static_cast<size_t>(rng() % m.vertex_count());
+        for (int a = 0; a < 3; ++a) m.positions[3 * v + a] += amount * unit(rng);
+      }
+    } else {
+      const auto v = static_cast<uint32_t>(rng() % m.vertex_count());
+      const Vec3d p = m.vertex(v);
+      size_t t = 0;  // a triangle facing away from v's side, without v
+      for (int tries = 0; tries < 1000; ++tries) {
+        t = rng() % m.triangle_count();
+        const uint32_t* c = &m.triangles[3 * t];
+        if (c[0] == v || c[1] == v || c[2] == v) continue;
+        const Vec3d a = m.vertex(c[0]);
+        if (a[0] * p[0] + a[1] * p[1] + a[2] * p[2] < 0) break;
+      }
+      const uint32_t* c = &m.triangles[3 * t];
+      const Vec3d a = m.vertex(c[0]), b = m.vertex(c[1]), d = m.vertex(c[2]);
+      Vec3d n{(b[1] - a[1]) * (d[2] - a[2]) - (b[2] - a[2]) * (d[1] - a[1]),
+              (b[2] - a[2]) * (d[0] - a[0]) - (b[0] - a[0]) * (d[2] - a[2]),
+              (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0])};
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      const double eps[3] = {1e-6, 1e-10, 1e-13};
+      const double offset = (trial % 4 == 1 ? -1 : 1) * eps[(trial / 4) % 3];  // - inside, + beyond
+      for (int k = 0; k < 3; ++k)
+        m.positions[3 * size_t{v} + k] = (a[k] + b[k] + d[k]) / 3 + offset * n[k] / len;
+    }
+    if (signed_volume(m) <= 0) continue;
+    const CountingEngine counting;
+    const bool checked = check_solid(m, counting, "m").ok();
+    const bool exact = exactly_proper(m);
+    ASSERT_EQ(checked, exact) << "trial " << trial;
+    if (checked && counting.tests == 0) {  // passed without the engine: by the proof
+      ++proved;
+      ASSERT_TRUE(exact) << "trial " << trial << ": the proof passed a mesh that is not proper";
+    }
+    ++(exact ? proper : improper);
+    if (near) ++(exact ? near_proper : near_improper);
+  }
+  EXPECT_GT(improper, 100u) << proper << " proper, " << proved << " proved";
+  EXPECT_GT(proper, 100u);
+  EXPECT_GT(near_improper, 20u) << near_proper << " nearly touching and proper";
+  EXPECT_GT(proved, proper / 2);
+}
+
+// Meshes of the repository and of ../shared: the proof passes the generated ones, and never one
+// that the exact test rejects.
+TEST(CheckSolid, ProofPassesTheExampleMeshes) {
+  for (const char* name : {"sphere.obj", "cube.obj", "bulb.obj", "vase.obj", "log.obj"}) {
+    Mesh mesh;
+    ASSERT_TRUE(testing::read_simple_obj(std::string(MESHBITS_DATA_DIR) + "/meshes/" + name, mesh)) << name;
+    const SolidMesh m = solid_from_mesh(mesh);
+    const CountingEngine counting;
+    EXPECT_TRUE(check_solid(m, counting, name).ok()) << name;
+    EXPECT_EQ(counting.tests, 0u) << name << ": the proof did not pass it";
+  }
+  for (const char* name : {"spot.obj", "armadillo.obj", "cow.obj", "fandisk.obj", "rocker-arm.obj"}) {
+    Mesh mesh;
+    const std::string path = std::string(MESHBITS_SHARED_DIR) + "/meshes/" + name;
+    if (!std::filesystem::exists(path) || !testing::read_simple_obj(path, mesh)) continue;
+    const SolidMesh m = solid_from_mesh(mesh);
+    const CountingEngine counting;
+    const bool checked = check_solid(m, counting, name).ok();
+    if (checked && counting.tests == 0) {
+      EXPECT_TRUE(exactly_proper(m)) << name;
+    }
+    EXPECT_EQ(checked, exactly_proper(m)) << name;
+  }
 }
 
 TEST(SelfIntersections, FullAndLocalTestsFindTheSamePairs) {

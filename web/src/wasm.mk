@@ -9,7 +9,7 @@ DIST ?= $(ROOT)/web/dist
 
 CAPI_SRC := $(filter-out %_cgal.cpp,$(wildcard $(ROOT)/src/capi/*.cpp))
 FRACTURE_SRC := $(addprefix $(ROOT)/src/fracture/,noise.cpp recipe.cpp fracture_record.cpp \
-  fracture_recipe.cpp cutter_mesh.cpp marching_cubes.cpp solid_check.cpp fragments.cpp \
+  fracture_recipe.cpp cutter_mesh.cpp proper_pairs.cpp marching_cubes.cpp solid_check.cpp fragments.cpp \
   repair_solid.cpp encode_fracture.cpp fragment_attributes.cpp)
 SRC := $(CAPI_SRC) $(FRACTURE_SRC)
 OBJS := $(patsubst $(ROOT)/%.cpp,$(OBJ)/%.o,$(SRC)) $(OBJ)/web/src/wasm_layout.o

@@ -325,9 +325,14 @@ bool sheet_is_height_field(const SolidMesh& m, size_t first, size_t sheet, const
 // sheet_is_height_field() disk, or a crop's triangles that are bit for bit the certified full
 // cutter's, sharing vertices as there): pairs within one range are skipped, every other pair is
 // proved.
-bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known) {
+namespace {
+
+// proved_proper() and proved_proper_grouped(): pairs within one known range, or of one nonzero
+// group (`group` empty: none), are skipped.
+bool prove(const SolidMesh& m, std::span<const TriangleRange> known, std::span<const uint32_t> group) {
   const size_t nt = m.triangle_count();
   if (nt == 0) return false;
+  if (!group.empty() && group.size() != nt) return false;
   // known_end[s]: the end of the known range holding s, or s + 1: the pairs (s, t), s < t <
   // known_end[s], are skipped.
   std::vector<uint32_t> known_end(nt);
@@ -491,6 +496,7 @@ bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known) {
             for (uint32_t j = start[c + 1]; j > start[c] && items[j - 1] > s; --j) {
               const uint32_t t = items[j - 1];
               if (t < known_end[s]) break;  // s and t in one known range, and every t below
+              if (!group.empty() && group[s] != 0 && group[s] == group[t]) continue;
               if (stamp[t] == s) continue;
               stamp[t] = s;
               if (boxes[s].overlaps(boxes[t]) && !proper(s, t)) {
@@ -502,6 +508,14 @@ bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known) {
       });
   if (failed) return false;
   return true;
+}
+
+}  // namespace
+
+bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known) { return prove(m, known, {}); }
+
+bool proved_proper_grouped(const SolidMesh& m, std::span<const uint32_t> group) {
+  return prove(m, {}, group);
 }
 
 

@@ -35,4 +35,9 @@ bool sheet_is_height_field(const SolidMesh& m, size_t first, size_t count, const
 // sizes, about 0.1-0.5 us per triangle.
 bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known = {});
 
+// The same with one group per triangle instead of ranges: pairs of one nonzero group are
+// skipped (BooleanEngine::find_self_intersections_grouped()'s rule); false as well when `group`
+// does not have one entry per triangle. True: the grouped test would find no pair.
+bool proved_proper_grouped(const SolidMesh& m, std::span<const uint32_t> group);
+
 }  // namespace meshbits::fracture_detail

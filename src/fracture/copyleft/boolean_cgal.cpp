@@ -21,6 +21,7 @@
 
 #include "meshbits/fracture/boolean_cgal.hpp"
 #include "../cell_table.hpp"
+#include "../proper_pairs.hpp"
 #include "raw_corefine.hpp"
 #include "split_self_intersections.hpp"
 
@@ -351,8 +352,10 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersectio
     return Error{Status::kInvalidArgument,
                  "find_self_intersections_grouped: one group per triangle is needed"};
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  // The conservative floating-point proof first (proper_pairs.hpp): what it proves, CGAL's exact
+  // test would find nothing in; what it cannot, CGAL decides.
   if (std::all_of(group.begin(), group.end(), [](uint32_t g) { return g == 0; }))
-    return cgal_self_intersections(solid, nullptr);
+    return fracture_detail::proved_proper(solid) ? pairs : cgal_self_intersections(solid, nullptr);
   for (uint32_t v : solid.triangles)
     if (v >= solid.vertex_count())
       return invalid("mesh", "has an index out of range", "repair the mesh");
@@ -435,7 +438,29 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersectio
     }
     for (uint8_t x : tested) count += x;
     if (count == 0) return pairs;
-    if (count == nt) return cgal_self_intersections(solid, nullptr);
+    if (count == nt)
+      return fracture_detail::proved_proper_grouped(solid, group) ? pairs
+                                                                   : cgal_self_intersections(solid, nullptr);
+    {  // the tested faces (sharing vertices as in `solid`) and their groups, for the proof
+      SolidMesh sub;
+      std::vector<uint32_t> sub_group, vertex_of(solid.vertex_count(), UINT32_MAX);
+      sub.triangles.reserve(3 * count);
+      sub_group.reserve(count);
+      for (uint32_t t = 0; t < nt; ++t) {
+        if (!tested[t]) continue;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = solid.triangles[3 * size_t{t} + k];
+          if (vertex_of[v] == UINT32_MAX) {
+            vertex_of[v] = static_cast<uint32_t>(sub.vertex_count());
+            sub.positions.insert(sub.positions.end(), &solid.positions[3 * size_t{v}],
+                                 &solid.positions[3 * size_t{v}] + 3);
+          }
+          sub.triangles.push_back(vertex_of[v]);
+        }
+        sub_group.push_back(group[t]);
+      }
+      if (fracture_detail::proved_proper_grouped(sub, sub_group)) return pairs;
+    }
     if (!subset_self_intersections(solid, tested, pairs)) return cgal_self_intersections(solid, nullptr);
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());

@@ -8,6 +8,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string_view>
+#include <unordered_map>
 
 #include "gltf_internal.hpp"
 #include "surface_internal.hpp"
@@ -575,38 +577,49 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
       if (c == '\n' || c == '\r' || c == '#') c = '_';
     o += "o " + object + "\n";
     const size_t nv = fm.vertex_count();
-    for (size_t v = 0; v < nv; ++v) {
-      o += "v";
-      for (size_t k = 0; k < 3; ++k) {
-        o += ' ';
-        append_number(o, fm.positions[3 * v + k] + fm.offset[k]);
-      }
-      o += '\n';
-    }
     const AttributeChannel *uv = nullptr, *normal = nullptr;
     for (const AttributeChannel& c : fm.attributes) {
       if (c.name == "TEXCOORD_0" && c.components == 2) uv = &c;
       if (c.name == "NORMAL" && c.components == 3) normal = &c;
     }
-    if (uv)
-      for (size_t v = 0; v < nv; ++v) {
-        o += "vt ";
-        append_number(o, uv->values[2 * v]);
-        o += ' ';
-        append_number(o, 1.0f - uv->values[2 * v + 1]);
-        o += '\n';
-      }
-    std::vector<float> nvals;
-    if (normal) {
-      nvals = written_values(*normal, "NORMAL");
-      for (size_t v = 0; v < nv; ++v) {
-        o += "vn";
-        for (size_t k = 0; k < 3; ++k) {
+    // OBJ indexes positions, texture coordinates and normals separately: each distinct written
+    // value once per object, so that a fragment whose vertices are split for its attributes (UV
+    // seams, the crack's rim) stays one closed mesh by position index, as it is geometrically
+    // (FragmentMesh splits a vertex per distinct attribute tuple, as glTF needs).
+    auto emit = [&o](const char* tag, const float* values, size_t components, size_t count,
+                     std::vector<uint32_t>& index) {
+      std::unordered_map<std::string_view, uint32_t> seen;  // the written bits -> number
+      seen.reserve(count);
+      index.resize(count);
+      for (size_t v = 0; v < count; ++v) {
+        const std::string_view key(reinterpret_cast<const char*>(values + components * v),
+                                   components * sizeof(float));
+        const auto [it, added] = seen.emplace(key, static_cast<uint32_t>(seen.size()));
+        index[v] = it->second;
+        if (!added) continue;
+        o += tag;
+        for (size_t k = 0; k < components; ++k) {
           o += ' ';
-          append_number(o, nvals[3 * v + k]);
+          append_number(o, values[components * v + k]);
         }
         o += '\n';
       }
+      return seen.size();
+    };
+    std::vector<float> written(3 * nv);  // positions as written: with the fragment's offset
+    for (size_t v = 0; v < nv; ++v)
+      for (size_t k = 0; k < 3; ++k) written[3 * v + k] = fm.positions[3 * v + k] + fm.offset[k];
+    std::vector<uint32_t> vi, ti, ni;
+    const size_t n_v = emit("v", written.data(), 3, nv, vi);
+    size_t n_vt = 0, n_vn = 0;
+    if (uv) {
+      std::vector<float> t(2 * nv);  // OBJ's v runs up the image: 1 - glTF's
+      for (size_t v = 0; v < nv; ++v) t[2 * v] = uv->values[2 * v], t[2 * v + 1] = 1.0f - uv->values[2 * v + 1];
+      n_vt = emit("vt", t.data(), 2, nv, ti);
+    }
+    if (normal) {
+      const std::vector<float> nvals = written_values(*normal, "NORMAL");
+      n_vn = emit("vn", nvals.data(), 3, nv, ni);
     }
     // Faces grouped by material (source materials ascending, then the default, then interior).
     std::map<int64_t, std::vector<size_t>> groups;
@@ -628,17 +641,17 @@ Result<void> write_obj_fragments(const MeshFileState& s, const fs::path& out,
         o += "f";
         for (size_t k = 0; k < 3; ++k) {
           const size_t v = fm.triangles[3 * t + k];
-          o += ' ' + std::to_string(base_v + v + 1);
+          o += ' ' + std::to_string(base_v + vi[v] + 1);
           if (uv || normal) o += '/';
-          if (uv) o += std::to_string(base_vt + v + 1);
-          if (normal) o += '/' + std::to_string(base_vn + v + 1);
+          if (uv) o += std::to_string(base_vt + ti[v] + 1);
+          if (normal) o += '/' + std::to_string(base_vn + ni[v] + 1);
         }
         o += '\n';
       }
     }
-    base_v += nv;
-    if (uv) base_vt += nv;
-    if (normal) base_vn += nv;
+    base_v += n_v;
+    base_vt += n_vt;
+    base_vn += n_vn;
   }
   bool uses_default = false;
   for (const FragmentMesh& fm : fragments)

@@ -670,6 +670,43 @@ TEST(FractureCli, TexturedSpotBreaksIntoTexturedPieces) {
   const std::string mtl = slurp(dir / "pieces.mtl");
   EXPECT_NE(mtl.find("map_Kd pieces_0.png"), std::string::npos) << mtl;
   EXPECT_NE(mtl.find("newmtl crack"), std::string::npos) << mtl;
+  // Each object is one closed, consistently oriented mesh by position index (every directed
+  // edge has exactly one reverse), with each position written once: the vertices FragmentMesh
+  // splits for UV seams and the crack's rim share their `v` and differ in `vt`/`vn` only.
+  {
+    std::ifstream in(obj);
+    std::string line;
+    std::vector<std::map<std::pair<long, long>, int>> edges;
+    std::vector<std::set<std::string>> positions;
+    std::vector<size_t> v_lines;
+    while (std::getline(in, line)) {
+      if (line.rfind("o ", 0) == 0) {
+        edges.emplace_back();
+        positions.emplace_back();
+        v_lines.push_back(0);
+      } else if (line.rfind("v ", 0) == 0 && !edges.empty()) {
+        positions.back().insert(line);
+        ++v_lines.back();
+      } else if (line.rfind("f ", 0) == 0 && !edges.empty()) {
+        std::istringstream face(line.substr(2));
+        std::vector<long> v;
+        std::string corner;
+        while (face >> corner) v.push_back(std::stol(corner.substr(0, corner.find('/'))));
+        ASSERT_EQ(v.size(), 3u) << line;
+        for (int k = 0; k < 3; ++k) ++edges.back()[{v[k], v[(k + 1) % 3]}];
+      }
+    }
+    ASSERT_EQ(edges.size(), frags.size());
+    for (size_t i = 0; i < edges.size(); ++i) {
+      EXPECT_EQ(positions[i].size(), v_lines[i]) << "object " << i << ": a position written twice";
+      for (const auto& [edge, n] : edges[i]) {
+        EXPECT_EQ(n, 1) << "object " << i << ": edge " << edge.first << "-" << edge.second << " used " << n << " times";
+        auto r = edges[i].find({edge.second, edge.first});
+        EXPECT_TRUE(r != edges[i].end() && r->second == 1)
+            << "object " << i << ": edge " << edge.first << "-" << edge.second << " has no reverse (open)";
+      }
+    }
+  }
   auto back = MeshFile::load(obj);
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->mesh().instances.size(), frags.size());

@@ -690,7 +690,7 @@ TEST(WriteFragments, ObjAndMtlParseBack) {
   EXPECT_EQ(count["o"], 2u);
   EXPECT_EQ(count["v"], 8u);
   EXPECT_EQ(count["vt"], 8u);
-  EXPECT_EQ(count["vn"], 8u);
+  EXPECT_EQ(count["vn"], 4u);  // each distinct normal once per object: (0, 0, 1) and (1, 0, 0)
   EXPECT_EQ(count["f"], 6u);
   EXPECT_EQ(count["usemtl"], 6u);
   const std::string mtl = slurp_text(dir.path() / "pieces.mtl");

@@ -18,7 +18,9 @@
 #include "meshbits/fracture/cutter.hpp"
 #include "meshbits/fracture/marching_cubes.hpp"
 #include "proper_pairs.hpp"
+#include "vec3_ops.hpp"
 #include "volume_internal.hpp"
+#include "solid_check_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -27,14 +29,7 @@ using fracture_detail::proved_proper;
 using fracture_detail::sheet_is_height_field;
 using fracture_detail::TriangleRange;
 
-Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
+using namespace fracture_detail::vec3;
 bool finite(const Vec3d& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
 
 uint32_t push_vertex(SolidMesh& m, const Vec3d& p) {
@@ -347,7 +342,9 @@ Result<SolidMesh> make_plane_cutter(const PlaneCutterParams& plane, const Box3& 
   if (!convex) {
     auto solid = finish(std::move(m), "plane cutter");
     if (!solid) return solid;
-    if (auto ok = check_solid(*solid, *plane.engine, "plane cutter"); !ok)
+    if (auto ok = fracture_detail::check_solid_hinted(*solid, *plane.engine, "plane cutter",
+                                                     fracture_detail::kCutterSelfIntersectionHint);
+        !ok)
       return Error{Status::kInvalidArgument, ok.error().message + " (the quadrilateral is not convex)"};
     return solid;
   }

@@ -17,20 +17,14 @@
 
 #include "meshbits/core/bit_cast.hpp"
 #include "meshbits/fracture/solid_mesh.hpp"
+#include "vec3_ops.hpp"
 
 namespace meshbits {
 namespace {
 
 using V3 = Vec3d;
 
-V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 mul(const V3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V3 cross(const V3& a, const V3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const V3& a) { return std::sqrt(dot(a, a)); }
+using namespace fracture_detail::vec3;
 // a / |a|, or `fallback` when a has no usable length.
 V3 unit_or(const V3& a, const V3& fallback) {
   const double l = norm(a);

@@ -13,18 +13,12 @@
 #include <tbb/parallel_for.h>
 
 #include "cell_table.hpp"
+#include "vec3_ops.hpp"
 
 namespace meshbits::fracture_detail {
 namespace {
 
-Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(const Vec3d& a) { return std::sqrt(dot(a, a)); }
+using namespace vec3;
 
 // Signs of determinants, certified: +1 / -1, or 0 when the rounding error bound does not exclude
 // zero. The bounds are 1e-14 x the permanent, well above Shewchuk's (3.3e-16 and 7.8e-16).

@@ -17,17 +17,14 @@
 
 #include "meshbits/core/bit_cast.hpp"
 #include "meshbits/fracture/boolean.hpp"
+#include "vec3_ops.hpp"
 
 namespace meshbits {
 namespace {
 
 constexpr uint32_t kDead = UINT32_MAX;
 
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+using namespace fracture_detail::vec3;
 // Distance of the vertex opposite the longest edge of triangle abc to that edge.
 double height(const Vec3d& a, const Vec3d& b, const Vec3d& c);
 double length_squared(const Vec3d& a, const Vec3d& b) {

@@ -190,27 +190,34 @@ Result<SplitResult> cgal_split_surface(const SolidMesh& surface, const SolidMesh
 using FacePairs = std::vector<std::pair<uint32_t, uint32_t>>;
 
 // The intersecting pairs among the triangles t of `solid` with tested[t] != 0, tested as a mesh of
-// their own; appended to `pairs` as (smaller, larger) triangle indices (not sorted). False when
-// Surface_mesh cannot hold that subset of a manifold mesh (two fans meeting at a vertex, added in
-// an unlucky order): the caller then tests the whole mesh.
+// their own; appended to `pairs` as (smaller, larger) triangle indices (not sorted). With `group`
+// (one per triangle of `solid`), pairs of one nonzero group are not needed. The conservative
+// proof (proper_pairs.hpp) first: when it proves every needed pair proper there is none to find;
+// otherwise CGAL's exact test. False when Surface_mesh cannot hold that subset of a manifold mesh
+// (two fans meeting at a vertex, added in an unlucky order): the caller then tests the whole mesh.
 bool subset_self_intersections(const SolidMesh& solid, const std::vector<uint8_t>& tested,
-                               FacePairs& pairs) {
-  SurfaceMesh sm;
-  std::vector<uint32_t> face_of, vertex_of(solid.vertex_count(), UINT32_MAX);
+                               FacePairs& pairs, std::span<const uint32_t> group = {}) {
+  SolidMesh sub;  // the tested faces, vertices in order of first use
+  std::vector<uint32_t> face_of, sub_group, vertex_of(solid.vertex_count(), UINT32_MAX);
   for (uint32_t t = 0; t < solid.triangle_count(); ++t) {
     if (!tested[t]) continue;
-    VertexIndex v[3];
     for (int k = 0; k < 3; ++k) {
-      const uint32_t i = solid.triangles[3 * size_t{t} + k];
-      if (vertex_of[i] == UINT32_MAX) {
-        const double* q = &solid.positions[3 * size_t{i}];
-        vertex_of[i] = static_cast<uint32_t>(sm.add_vertex(Point(q[0], q[1], q[2])).idx());
+      const uint32_t v = solid.triangles[3 * size_t{t} + k];
+      if (vertex_of[v] == UINT32_MAX) {
+        vertex_of[v] = static_cast<uint32_t>(sub.vertex_count());
+        sub.positions.insert(sub.positions.end(), &solid.positions[3 * size_t{v}],
+                             &solid.positions[3 * size_t{v}] + 3);
       }
-      v[k] = VertexIndex(vertex_of[i]);
+      sub.triangles.push_back(vertex_of[v]);
     }
-    if (sm.add_face(v[0], v[1], v[2]) == SurfaceMesh::null_face()) return false;
     face_of.push_back(t);
+    if (!group.empty()) sub_group.push_back(group[t]);
   }
+  if (group.empty() ? fracture_detail::proved_proper(sub)
+                    : fracture_detail::proved_proper_grouped(sub, sub_group))
+    return true;
+  SurfaceMesh sm;
+  if (!to_surface_mesh(sub, sm)) return false;
   std::vector<std::pair<FaceIndex, FaceIndex>> found;
   PMP::self_intersections<CGAL::Sequential_tag>(sm, std::back_inserter(found));
   for (const auto& [fa, fb] : found) {
@@ -441,27 +448,7 @@ Result<std::vector<std::pair<uint32_t, uint32_t>>> cgal_grouped_self_intersectio
     if (count == nt)
       return fracture_detail::proved_proper_grouped(solid, group) ? pairs
                                                                    : cgal_self_intersections(solid, nullptr);
-    {  // the tested faces (sharing vertices as in `solid`) and their groups, for the proof
-      SolidMesh sub;
-      std::vector<uint32_t> sub_group, vertex_of(solid.vertex_count(), UINT32_MAX);
-      sub.triangles.reserve(3 * count);
-      sub_group.reserve(count);
-      for (uint32_t t = 0; t < nt; ++t) {
-        if (!tested[t]) continue;
-        for (int k = 0; k < 3; ++k) {
-          const uint32_t v = solid.triangles[3 * size_t{t} + k];
-          if (vertex_of[v] == UINT32_MAX) {
-            vertex_of[v] = static_cast<uint32_t>(sub.vertex_count());
-            sub.positions.insert(sub.positions.end(), &solid.positions[3 * size_t{v}],
-                                 &solid.positions[3 * size_t{v}] + 3);
-          }
-          sub.triangles.push_back(vertex_of[v]);
-        }
-        sub_group.push_back(group[t]);
-      }
-      if (fracture_detail::proved_proper_grouped(sub, sub_group)) return pairs;
-    }
-    if (!subset_self_intersections(solid, tested, pairs)) return cgal_self_intersections(solid, nullptr);
+    if (!subset_self_intersections(solid, tested, pairs, group)) return cgal_self_intersections(solid, nullptr);
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   } catch (const std::exception& e) {

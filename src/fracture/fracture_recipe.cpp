@@ -13,6 +13,7 @@
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
 #include "volume_internal.hpp"
+#include "solid_check_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -249,7 +250,10 @@ Result<RecipeCutters> make_recipe_cutters(const Recipe& recipe, const SolidMesh&
       return e;
     }
     built += solid->triangle_count();
-    const Result<void> ok = options.full_check     ? check_solid(*solid, *options.engine, element)
+    const Result<void> ok = options.full_check
+                                ? fracture_detail::check_solid_hinted(
+                                      *solid, *options.engine, element,
+                                      fracture_detail::kCutterSelfIntersectionHint)
                             : options.check_closed ? check_closed(*solid, element)
                                                    : Result<void>{};
     if (!ok) return ok.error();

@@ -12,6 +12,7 @@
 
 #include "meshbits/fracture/boolean.hpp"
 #include "union_find.hpp"
+#include "solid_check_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -179,7 +180,9 @@ Result<std::vector<SolidMesh>> fracture_here(const SolidMesh& mesh, std::span<co
     const std::string name = "cutter " + std::to_string(j);
     if (options.check_cutters) {
       auto r = options.cutters_from_builders ? check_closed(cutters[j], name)
-                                             : check_solid(cutters[j], engine, name);
+                                             : fracture_detail::check_solid_hinted(
+                                                   cutters[j], engine, name,
+                                                   fracture_detail::kCutterSelfIntersectionHint);
       if (!r) return r.error();
     }
     f.cutter_boxes.push_back(bounds(cutters[j]));

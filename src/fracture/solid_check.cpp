@@ -8,6 +8,7 @@
 
 #include "meshbits/fracture/boolean.hpp"
 #include "proper_pairs.hpp"
+#include "solid_check_internal.hpp"
 
 namespace meshbits {
 namespace {
@@ -94,6 +95,13 @@ Result<void> check_closed(const SolidMesh& s, std::string_view what) {
 }
 
 Result<void> check_solid(const SolidMesh& s, const BooleanEngine& engine, std::string_view what) {
+  return fracture_detail::check_solid_hinted(s, engine, what,
+                                             fracture_detail::kMeshSelfIntersectionHint);
+}
+
+Result<void> fracture_detail::check_solid_hinted(const SolidMesh& s, const BooleanEngine& engine,
+                                                 std::string_view what,
+                                                 const char* self_intersection_hint) {
   if (auto r = check_closed(s, what); !r) return r;
   // The conservative floating-point proof first: when it proves every triangle non-degenerate
   // and every touching pair proper, the engine's exact tests would find nothing (bulb, 5,664
@@ -108,22 +116,16 @@ Result<void> check_solid(const SolidMesh& s, const BooleanEngine& engine, std::s
   auto pairs = engine.find_self_intersections(s);
   if (!pairs)
     return Error{pairs.status(), std::string(what).append(": ").append(pairs.error().message)};
-  if (!pairs->empty()) {
-    // The advice for a cutter (its parameters) is no advice for a mesh or one of its parts.
-    const bool input = what == "mesh" || what.starts_with("part ");
-    return bad(
-        what,
-        std::string("intersects itself (triangles ")
-            .append(std::to_string(pairs->front().first))
-            .append(" and ")
-            .append(std::to_string(pairs->front().second))
-            .append(", ")
-            .append(std::to_string(pairs->size()))
-            .append(pairs->size() == 1 ? " pair)" : " pairs)"),
-        input ? "remove the self-intersections, e.g. MeshLab or PMP::autorefine"
-              : "remove the self-intersections, e.g. MeshLab or PMP::autorefine; for a cutter, "
-                "reduce its displacement strength or raise its quality");
-  }
+  if (!pairs->empty())
+    return bad(what,
+               std::string("intersects itself (triangles ")
+                   .append(std::to_string(pairs->front().first))
+                   .append(" and ")
+                   .append(std::to_string(pairs->front().second))
+                   .append(", ")
+                   .append(std::to_string(pairs->size()))
+                   .append(pairs->size() == 1 ? " pair)" : " pairs)"),
+               self_intersection_hint);
   return {};
 }
 

@@ -146,15 +146,6 @@ ExplodeDirection explode_direction(const SolidMesh& m) {
   return d;
 }
 
-std::string padded_name(size_t i, size_t count) {
-  const size_t digits = std::max<size_t>(3, std::to_string(count == 0 ? 0 : count - 1).size());
-  const std::string number = std::to_string(i);
-  std::string name = "fragment_";
-  name.append(digits - std::min(number.size(), digits), '0');
-  name += number;
-  return name;
-}
-
 struct FoundRecipe {
   std::string record;
   Recipe recipe;
@@ -192,6 +183,16 @@ Result<FoundRecipe> find_and_decode(std::span<const float> positions, std::strin
 }
 
 }  // namespace
+
+std::string fragment_name(size_t i, size_t count) {
+  const size_t digits = std::max<size_t>(3, std::to_string(count == 0 ? 0 : count - 1).size());
+  const std::string number = std::to_string(i);
+  std::string name = "fragment_";
+  name.append(digits - std::min(number.size(), digits), '0');
+  name += number;
+  return name;
+}
+
 
 Result<EncodeFractureReport> encode_fracture(MeshRef mesh, const Recipe& recipe,
                                              const BooleanEngine& engine,
@@ -455,7 +456,7 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
   for (size_t i = 0; i < fragments.size(); ++i) {
     const SolidMesh& f = fragments[i];
     FragmentMesh& fm = out.fragments[i];
-    fm.name = padded_name(i, fragments.size());
+    fm.name = fragment_name(i, fragments.size());
     fm.positions = float_positions(f);
     fm.triangles = f.triangles;
     fm.interior = interior_flags(f);
@@ -489,8 +490,6 @@ Result<DecodedFracture> decode_fracture(std::span<const float> positions,
   return out;
 }
 
-std::string fragment_name(size_t i, size_t count) { return padded_name(i, count); }
-
 Result<TransferredFragments> transfer_fragment_attributes(
     std::span<const float> positions, std::span<const uint32_t> triangles,
     const SurfaceAttributes& attributes, std::vector<FragmentMesh> fragments, std::string_view name,
@@ -507,7 +506,7 @@ Result<TransferredFragments> transfer_fragment_attributes(
   TransferredFragments out;
   for (size_t i = 0; i < fragments.size(); ++i) {
     FragmentMesh& f = fragments[i];
-    f.name = padded_name(i, fragments.size());
+    f.name = fragment_name(i, fragments.size());
     f.offset = {0, 0, 0};
     f.attributes.clear();
     f.materials.clear();

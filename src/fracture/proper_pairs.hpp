@@ -32,7 +32,8 @@ bool sheet_is_height_field(const SolidMesh& m, size_t first, size_t count, const
 // or any triangle, cannot be proved (two distinct vertices at one position, a sliver too thin
 // for double precision, more than 2^16 grid cells under one triangle), which says nothing
 // about the mesh (an exact test must decide). Pairs in parallel (TBB); O(n) for even triangle
-// sizes, about 0.1-0.5 us per triangle.
+// sizes: measured on 1 thread 0.18 us per triangle on a plane slab and a cylinder (9-14k
+// triangles), 0.5 us on a marching-cubes surface (46,616 triangles, 24 ms).
 bool proved_proper(const SolidMesh& m, std::span<const TriangleRange> known = {});
 
 // The same with one group per triangle instead of ranges: pairs of one nonzero group are

@@ -104,8 +104,8 @@ Result<void> fracture_detail::check_solid_hinted(const SolidMesh& s, const Boole
                                                  const char* self_intersection_hint) {
   if (auto r = check_closed(s, what); !r) return r;
   // The conservative floating-point proof first: when it proves every triangle non-degenerate
-  // and every touching pair proper, the engine's exact tests would find nothing (bulb, 5,664
-  // triangles: ~1 ms against ~8 ms). Otherwise they decide, and name what is wrong.
+  // and every touching pair proper, the engine's exact tests would find nothing (the input check
+  // of decode_fracture() on bulb, 5,664 triangles: 8.4 -> 5.8 ms). Otherwise they decide.
   if (fracture_detail::proved_proper(s)) return {};
   for (size_t t = 0; t < s.triangle_count(); ++t)
     if (engine.is_degenerate_triangle(s.vertex(s.triangles[3 * t]),

@@ -102,10 +102,10 @@ class BooleanEngine {
 // check_closed() checks, no zero-area triangle (engine.is_degenerate_triangle()), no
 // self-intersection (engine.find_self_intersections()). `what` names the solid in the message,
 // e.g. "cutter 3". Errors: kInvalidMesh with the first problem found and what to do (or the
-// engine's error). The last two are first tried by a conservative floating-point proof (error-
-// bounded predicates over the pairs whose boxes touch, in parallel; ~0.2 us per triangle); only
-// a mesh it cannot prove goes to the engine's exact tests. Cost O(n log n) + that proof, or the
-// engine's self-intersection test, which then dominates.
+// engine's error). The last two are first tried by a conservative floating-point proof
+// (error-bounded predicates over the pairs whose boxes touch, in parallel; measured 0.2-0.5 us
+// per triangle); only a mesh it cannot prove goes to the engine's exact tests. Cost O(n log n) +
+// that proof, or the engine's self-intersection test, which then dominates.
 Result<void> check_solid(const SolidMesh& solid, const BooleanEngine& engine,
                          std::string_view what = "mesh");
 

@@ -5,39 +5,52 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
+# Every step is bounded: a ctest test after 10 minutes (CMakePresets.json), a web test after 10
+# (scripts/test_web.sh), each background step below after its own limit, so a hang fails its step
+# with its output instead of running into CI's limit. Each step prints when it starts.
+stage() { echo "== test: $1 [$SECONDS s]"; }
+stage "release build's tests"
 ctest --preset release -j "$jobs"
+stage "ASan+UBSan build's tests"
 ctest --preset asan -j "$jobs"
 # The three steps below share no files and leave cores idle (CMake configures, installs, links,
 # Node and Chromium waiting on each other): the package test and the web tests run in the
 # background beside the build without CGAL; their output follows once all three are done.
-# beside NAME COMMAND...: runs COMMAND in the background, its output kept for `joined NAME`.
-declare -A bg_pid bg_log
+# beside NAME LIMIT COMMAND...: runs COMMAND in the background, stopped after LIMIT seconds, its
+# output kept for `joined NAME`.
+declare -A bg_pid bg_log bg_limit
 beside() {
-  local name=$1
-  shift
+  local name=$1 limit=$2
+  shift 2
   bg_log[$name]=$(mktemp)
-  "$@" >"${bg_log[$name]}" 2>&1 &
+  bg_limit[$name]=$limit
+  timeout -k 30 "$limit" "$@" >"${bg_log[$name]}" 2>&1 &
   bg_pid[$name]=$!
 }
 # joined NAME: waits for it, prints its output, returns its status.
 joined() {
   local status=0
   wait "${bg_pid[$1]}" || status=$?
+  stage "output of $1"
   cat "${bg_log[$1]}"
   rm -f "${bg_log[$1]}"
+  if [ "$status" -eq 124 ] || [ "$status" -eq 137 ]; then
+    echo "test: $1 was still running after ${bg_limit[$1]} s and was stopped (its output so far is above)" >&2
+  fi
   return "$status"
 }
 # The package as a consumer sees it: the examples built against an installed prefix, through
 # pkg-config and through add_subdirectory, and a core-only consumer that needs no heavy dependency.
-beside package env JOBS="$jobs" scripts/test_package.sh build/release
+stage "package, web and no-CGAL tests, side by side"
+beside package 1200 env JOBS="$jobs" scripts/test_package.sh build/release
 # The WebAssembly module and its JS API in Node (bit-exact against the CLI and the native library),
 # the three.js helpers and the demo in headless Chromium (docs/web.md).
-beside web scripts/test_web.sh
+beside web 1200 scripts/test_web.sh
 # The licence fence: everything but the CGAL engine configures, builds and passes its tests with
 # MESHBITS_WITH_CGAL=OFF and CGAL hidden from find_package (the fracture pipeline on the plane test
 # engine among them).
 status=0
-MESHBITS_JOBS=$jobs scripts/test_without_cgal.sh build/nocgal || status=$?
+MESHBITS_JOBS=$jobs timeout -k 30 1800 scripts/test_without_cgal.sh build/nocgal || status=$?
 joined package || status=$((status ? status : $?))
 joined web || status=$((status ? status : $?))
 if [ "$status" -ne 0 ]; then exit "$status"; fi
@@ -47,6 +60,7 @@ if [ "$status" -ne 0 ]; then exit "$status"; fi
 # fails at once). One target per core at a time (each is a single process): on the 2-core CI
 # machine the six take 36 s instead of 72, each with the same 12 s of one core. A crash leaves its
 # input in build/fuzz/artifacts/.
+stage "fuzzers"
 corpus=$(mktemp -d)
 trap 'rm -rf "$corpus"' EXIT
 build/fuzz/meshbits_fuzz_seeds data "$corpus/seeds"
@@ -83,3 +97,4 @@ for ((i = 0; i < ${#targets[@]}; i += jobs)); do
   done
   if [ "$failed" -ne 0 ]; then exit 1; fi
 done
+stage "all passed"

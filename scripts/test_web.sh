@@ -25,6 +25,8 @@ fi
 
 # Node 20 would run every .mjs of a folder named test (helpers, the static server): name the files.
 mapfile -t tests < <(find web/test -name '*.test.mjs' -not -path '*/node_modules/*' | sort)
+# A test still running after 10 minutes fails naming itself (the slowest takes ~3 s; a hang must
+# not wait for CI's own limit).
 start=$SECONDS
-node --test "$@" "${tests[@]}"
+node --test --test-timeout=600000 "$@" "${tests[@]}"
 echo "test_web: ${#tests[@]} test files passed in $((SECONDS - start)) s"

@@ -28,15 +28,32 @@ export function tempDir() {
   return dir;
 }
 
-/** Runs the meshbits CLI; throws with its stderr when it fails. Returns stdout. */
+/** How long one program the tests run may take (ms; MESHBITS_TEST_CHILD_TIMEOUT overrides). The
+ *  slowest here takes ~2 s; a program still running after this is killed and its test fails
+ *  naming it, instead of the suite waiting forever. */
+export const CHILD_TIMEOUT_MS = Number(process.env.MESHBITS_TEST_CHILD_TIMEOUT) || 180000;
+const childOptions = { encoding: 'utf8', maxBuffer: 1 << 26, timeout: CHILD_TIMEOUT_MS, killSignal: 'SIGKILL' };
+
+/** `program args...` as one line, for messages. */
+const commandLine = (program, args) => [program, ...args].join(' ');
+
+/** Runs the meshbits CLI; throws with its stderr when it fails or outlives CHILD_TIMEOUT_MS.
+ *  Returns stdout. */
 export function meshbits(...args) {
-  const r = spawnSync(CLI, args, { encoding: 'utf8', maxBuffer: 1 << 26 });
-  if (r.status !== 0) throw new Error(`meshbits ${args.join(' ')}: exit ${r.status}: ${r.stderr}`);
+  const r = spawnSync(CLI, args, childOptions);
+  if (r.error) throw new Error(`${commandLine('meshbits', args)}: ${r.error.code === 'ETIMEDOUT' ? `still running after ${CHILD_TIMEOUT_MS / 1000} s, killed` : r.error.message}`);
+  if (r.status !== 0) throw new Error(`${commandLine('meshbits', args)}: exit ${r.status}: ${r.stderr}`);
   return r.stdout;
 }
 
+/** Runs `program`; throws when it fails or outlives CHILD_TIMEOUT_MS. Returns stdout. */
 export function run(program, ...args) {
-  return execFileSync(program, args, { encoding: 'utf8', maxBuffer: 1 << 26 });
+  try {
+    return execFileSync(program, args, childOptions);
+  } catch (e) {
+    if (e.code === 'ETIMEDOUT') throw new Error(`${commandLine(program, args)}: still running after ${CHILD_TIMEOUT_MS / 1000} s, killed`);
+    throw e;
+  }
 }
 
 /** The shortest decimal that reads back (Math.fround) to the float32 `v`, sign of zero kept. */

@@ -6,12 +6,13 @@ import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { test } from 'node:test';
 
-import { ROOT } from './helpers.mjs';
+import { CHILD_TIMEOUT_MS, ROOT } from './helpers.mjs';
 
 const web = join(ROOT, 'web');
 
 test('npm pack ships meshbits.mjs and dist/meshbits.{mjs,wasm}; exports resolve', () => {
-  const r = spawnSync('npm', ['pack', '--dry-run', '--json', '--loglevel=error'], { cwd: web, encoding: 'utf8' });
+  const r = spawnSync('npm', ['pack', '--dry-run', '--json', '--loglevel=error'], { cwd: web, encoding: 'utf8', timeout: CHILD_TIMEOUT_MS, killSignal: 'SIGKILL' });
+  assert.ifError(r.error);
   assert.equal(r.status, 0, r.stderr);
   const [pack] = JSON.parse(r.stdout);
   const files = pack.files.map((f) => f.path);

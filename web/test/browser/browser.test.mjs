@@ -9,4 +9,4 @@ import './records.mjs';
 import './fracture.mjs';
 import './demo.mjs';
 
-after(closeShared);
+after(closeShared, { timeout: 60000 });

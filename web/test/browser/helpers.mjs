@@ -30,20 +30,28 @@ export function tempDir() {
   return { dir, remove: () => rmSync(dir, { recursive: true, force: true }) };
 }
 
-// Runs the meshbits CLI; returns stdout (throws with stderr on a non-zero exit).
+// How long one CLI run may take (ms; MESHBITS_TEST_CHILD_TIMEOUT overrides): the slowest here
+// takes ~3 s. One still running after this is killed and its test fails naming it, instead of the
+// suite waiting forever.
+export const childTimeoutMs = Number(process.env.MESHBITS_TEST_CHILD_TIMEOUT) || 180000;
+const childOptions = { encoding: 'utf8', maxBuffer: 1 << 28, timeout: childTimeoutMs, killSignal: 'SIGKILL' };
+const cliError = (args, e, stderr) =>
+  new Error(`meshbits ${args.join(' ')}: ${e.killed && e.signal === 'SIGKILL' ? `still running after ${childTimeoutMs / 1000} s, killed` : stderr || e.message}`);
+
+// Runs the meshbits CLI; returns stdout (throws with stderr on a non-zero exit or a timeout).
 export function meshbits(...args) {
   try {
-    return execFileSync(cli, args, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], maxBuffer: 1 << 28 });
+    return execFileSync(cli, args, { ...childOptions, stdio: ['ignore', 'pipe', 'pipe'] });
   } catch (e) {
-    throw new Error(`meshbits ${args.join(' ')}: ${e.stderr || e.message}`);
+    if (e.code === 'ETIMEDOUT') throw cliError(args, { killed: true, signal: 'SIGKILL' }, '');
+    throw cliError(args, e, e.stderr);
   }
 }
 
 // Runs the meshbits CLI without blocking; resolves to stdout (rejects with stderr).
 export function meshbitsAsync(...args) {
   return new Promise((ok, fail) => {
-    execFile(cli, args, { encoding: 'utf8', maxBuffer: 1 << 28 }, (e, stdout, stderr) =>
-      e ? fail(new Error(`meshbits ${args.join(' ')}: ${stderr || e.message}`)) : ok(stdout));
+    execFile(cli, args, childOptions, (e, stdout, stderr) => (e ? fail(cliError(args, e, stderr)) : ok(stdout)));
   });
 }
 
@@ -228,16 +236,34 @@ export async function launchBrowser() {
   const browser = await puppeteer.launch({
     executablePath: chromiumPath,
     headless: true,
+    // Bounded waits: a start, or any one DevTools call (an evaluate included), that takes longer
+    // fails its test instead of hanging the suite.
+    timeout: 60000,
+    protocolTimeout: 120000,
     args: [
       '--no-sandbox', '--headless=new', '--use-gl=swiftshader', '--enable-unsafe-swiftshader',
       '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run',
       `--user-data-dir=${profile.dir}`,
     ],
   });
+  // close(): puppeteer's close, bounded: a Chromium that has not exited 20 s later is killed with
+  // its process group (its GPU and renderer processes), and its pipes are released, so the test
+  // process can always exit.
   const close = browser.close.bind(browser);
+  const child = browser.process();
   browser.close = async () => {
-    await close();
+    let timer;
+    const closed = await Promise.race([
+      close().then(() => true, () => false),
+      new Promise((ok) => { timer = setTimeout(() => ok(false), 20000); }),
+    ]);
+    clearTimeout(timer);
+    if (!closed && child && child.exitCode === null) {
+      try { process.kill(-child.pid, 'SIGKILL'); } catch { child.kill('SIGKILL'); }
+    }
+    if (child) for (const s of [child.stdin, child.stdout, child.stderr]) s?.destroy();
     profile.remove();
+    if (!closed) throw new Error('Chromium did not close within 20 s: killed');
   };
   return browser;
 }

@@ -35,6 +35,50 @@ std::vector<EdgeUse> edge_uses(const std::vector<uint32_t>& tris) {
   return uses;
 }
 
+// Gives each fan of triangles around a vertex of `m` its own copy of the vertex, so that a
+// halfedge mesh (the engine's Surface_mesh) can hold the part: where fans meet at a vertex only
+// (a pinched, non-manifold vertex) and where they meet along an edge its two triangles use in one
+// direction (a part step 3 could not orient). Two triangles are joined across an edge when they are
+// its only two users, in opposite directions. The fan with a vertex's first corner keeps the
+// vertex; copies are appended in corner order (deterministic). Returns the number of copies.
+size_t split_fans(SolidMesh& m) {
+  const size_t nt = m.triangle_count();
+  std::vector<uint32_t> parent(3 * nt);  // corner 3 t + k: triangle t's k-th vertex
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto corner = [&](uint32_t t, uint32_t v) {
+    const size_t c = 3 * size_t{t};
+    return static_cast<uint32_t>(m.triangles[c] == v ? c : m.triangles[c + 1] == v ? c + 1 : c + 2);
+  };
+  const std::vector<EdgeUse> uses = edge_uses(m.triangles);
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i + 1;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    if (j - i == 2 && uses[i].forward != uses[i + 1].forward)
+      for (const uint32_t v : {static_cast<uint32_t>(uses[i].key >> 32), static_cast<uint32_t>(uses[i].key)}) {
+        const uint32_t a = find_root(parent, corner(uses[i].face, v));
+        const uint32_t b = find_root(parent, corner(uses[i + 1].face, v));
+        parent[std::max(a, b)] = std::min(a, b);
+      }
+    i = j;
+  }
+  const size_t nv = m.vertex_count();
+  std::vector<uint32_t> keeper(nv, UINT32_MAX), copy(3 * nt, UINT32_MAX);
+  size_t copies = 0;
+  for (uint32_t c = 0; c < 3 * nt; ++c) {
+    const uint32_t v = m.triangles[c], r = find_root(parent, c);
+    if (keeper[v] == UINT32_MAX) keeper[v] = r;
+    if (r == keeper[v]) continue;
+    if (copy[r] == UINT32_MAX) {
+      copy[r] = static_cast<uint32_t>(m.vertex_count());
+      m.positions.insert(m.positions.end(), {m.positions[3 * size_t{v}], m.positions[3 * size_t{v} + 1],
+                                             m.positions[3 * size_t{v} + 2]});
+      ++copies;
+    }
+    m.triangles[c] = copy[r];
+  }
+  return copies;
+}
+
 std::string hint_surface() {
   return " (or cut it as an open surface, without caps: --surface, "
          "PrepareMeshOptions::surface)";
@@ -225,6 +269,8 @@ Result<PreparedMesh> prepare_mesh(const SolidMesh& mesh, const BooleanEngine& en
     result[0].mesh = mesh;
     if (result[0].mesh.interior.empty()) result[0].mesh.interior.assign(nt, 0);
   }
+  for (MeshPart& part : result)
+    if (!part.solid) rep.split_vertices += split_fans(part.mesh);
   out.parts = std::move(result);
   return out;
 }

@@ -382,7 +382,7 @@ TEST(FractureCli, SurfaceModeCutsAnOpenMeshAndRepairsAreReported) {
   r = meshbits({"encode-fracture", (dir / "dup.obj").string(), (dir / "plane.json").string(),
                 "-o", enc});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("repaired: 1 duplicate triangles removed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("repaired: 1 duplicate triangle removed"), std::string::npos) << r.err;
   r = meshbits({"fracture", enc, "-o", glb, "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json k = nlohmann::json::parse(r.out);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -305,6 +306,119 @@ TEST(RealWorld, GltfDuck_IsOneSelfIntersectingShellCutInSurfaceMode) {
   for (const FragmentMesh& f : d->fragments) {
     const SolidMesh s = solid_of(f);
     EXPECT_FALSE(check_closed(s, f.name).ok()) << f.name << " is open";
+    area += area_of(s);
+  }
+  const double want = area_of(solid_from_mesh(m));
+  EXPECT_NEAR(area, want, 1e-6 * want);
+}
+
+// A square sheet with a triangular hole whose apex P touches the outer border: around P two fans
+// of triangles meet at the point only (a pinched, non-manifold vertex) in one edge-connected part.
+// Surface mode gives P a copy per fan (split_vertices) and cuts the sheet; before, the engine could
+// not hold the surface ("has a non-manifold edge or vertex") although encode_fracture() accepted it.
+TEST(RealWorld, PinchedVertexOfASurface_IsCopiedPerFanAndTheSurfaceIsCut) {
+  Mesh m;
+  //                 O0          P              O1         O2         O3         H1         H2
+  m.positions = {0, 0, 0, 1.5f, 0, 0.3f, 3, 0, 0, 3, 3, 0.4f, 0, 3, 0.2f, 1, 1, 0.5f, 2, 1, 0.1f};
+  m.triangles = {0, 1, 5, 1, 2, 6, 0, 5, 4, 5, 6, 4, 6, 3, 4, 6, 2, 3};
+  // Three midpoint subdivisions (384 triangles): enough bits for the record; P stays pinched.
+  for (int level = 0; level < 3; ++level) {
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+    auto midpoint = [&](uint32_t a, uint32_t b) {
+      const auto key = std::minmax(a, b);
+      auto [it, added] = mid.emplace(key, static_cast<uint32_t>(m.positions.size() / 3));
+      if (added)
+        for (int k = 0; k < 3; ++k)
+          m.positions.push_back(0.5f * (m.positions[3 * size_t{a} + k] + m.positions[3 * size_t{b} + k]));
+      return it->second;
+    };
+    std::vector<uint32_t> finer;
+    for (size_t t = 0; t < m.triangles.size(); t += 3) {
+      const uint32_t a = m.triangles[t], b = m.triangles[t + 1], c = m.triangles[t + 2];
+      const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+      finer.insert(finer.end(), {a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca});
+    }
+    m.triangles = std::move(finer);
+  }
+  m.instances.resize(1);
+  m.instances[0].triangle_count = static_cast<uint32_t>(m.triangles.size() / 3);
+  const SolidMesh input = solid_from_mesh(m);
+  PrepareMeshOptions po;
+  po.surface = true;
+  Result<PreparedMesh> prepared = prepare_mesh(input, engine(), po);
+  ASSERT_TRUE(prepared.ok()) << message_of(prepared.error());
+  EXPECT_EQ(prepared->report.parts, 1u);
+  EXPECT_EQ(prepared->report.surface_parts, 1u);
+  EXPECT_EQ(prepared->report.split_vertices, 1u);
+  ASSERT_EQ(prepared->parts.size(), 1u);
+  const SolidMesh& part = prepared->parts[0].mesh;
+  ASSERT_EQ(part.vertex_count(), input.vertex_count() + 1);
+  // The copy (the last vertex) sits where P is.
+  EXPECT_EQ(part.vertex(part.vertex_count() - 1), (Vec3d{1.5, 0, 0.3f}));
+  // A closed mesh has no surface part, so nothing to copy.
+  {
+    const SolidMesh cube = solid_from_mesh(generate::box({0, 0, 0}, {1, 1, 1}, 2));
+    Result<PreparedMesh> solid = prepare_mesh(cube, engine(), po);
+    ASSERT_TRUE(solid.ok());
+    EXPECT_EQ(solid->report.split_vertices, 0u);
+  }
+  // Vertical plane x = 0.7: a strip [0, 0.7] x [0, 3] and the rest (joined around the top).
+  const Recipe recipe = plane_recipe({{{0.7f, -1, -1}, {0.7f, 4, -1}, {0.7f, 4, 2}, {0.7f, -1, 2}}});
+  EncodeFractureOptions eo;
+  eo.surface = true;
+  Result<EncodeFractureReport> enc = encode_fracture(ref(m), recipe, engine(), eo);
+  ASSERT_TRUE(enc.ok()) << message_of(enc.error());
+  EXPECT_EQ(enc->repair.split_vertices, 1u);
+  DecodeFractureOptions o;
+  o.surface = true;
+  Result<DecodedFracture> d = decode_fracture(m.positions, m.triangles, engine(), o);
+  ASSERT_TRUE(d.ok()) << message_of(d.error());
+  EXPECT_EQ(d->repair.split_vertices, 1u);
+  ASSERT_EQ(d->fragments.size(), 2u);
+  double area = 0;
+  for (const FragmentMesh& f : d->fragments) {
+    const SolidMesh s = solid_of(f);
+    const Box3 box = bounds(s);
+    EXPECT_TRUE(box.max[0] <= 0.7 + 1e-3 || box.min[0] >= 0.7 - 1e-3) << f.name;  // quantized plane
+    area += area_of(s);
+  }
+  const double want = area_of(solid_from_mesh(m));
+  EXPECT_NEAR(area, want, 1e-6 * want);
+}
+
+// The cow of ../shared has a pinched vertex (253): refused as a solid, cut in surface mode.
+TEST(RealWorld, SharedCow_WithAPinchedVertexIsCutInSurfaceMode) {
+  const std::filesystem::path path = testing::shared_path("meshes/cow.obj");
+  if (path.empty()) GTEST_SKIP() << "../shared/meshes/cow.obj is absent: skipped";
+  Mesh m;
+  std::string why;
+  ASSERT_TRUE(testing::read_simple_obj(path.string(), m, &why)) << why;
+  const SolidMesh input = solid_from_mesh(m);
+  Result<void> as_solid = check_solid(input, engine());
+  ASSERT_FALSE(as_solid.ok());
+  EXPECT_NE(as_solid.error().message.find("non-manifold"), std::string::npos)
+      << as_solid.error().message;
+  const Box3 box = bounds(input);
+  const float x = static_cast<float>(0.5 * (box.min[0] + box.max[0]));
+  const float y0 = static_cast<float>(box.min[1] - 1), y1 = static_cast<float>(box.max[1] + 1);
+  const float z0 = static_cast<float>(box.min[2] - 1), z1 = static_cast<float>(box.max[2] + 1);
+  const Recipe recipe = plane_recipe({{{x, y0, z0}, {x, y1, z0}, {x, y1, z1}, {x, y0, z1}}});
+  EncodeFractureOptions eo;
+  eo.surface = true;
+  Result<EncodeFractureReport> enc = encode_fracture(ref(m), recipe, engine(), eo);
+  ASSERT_TRUE(enc.ok()) << message_of(enc.error());
+  DecodeFractureOptions o;
+  o.surface = true;
+  Result<DecodedFracture> d = decode_fracture(m.positions, m.triangles, engine(), o);
+  ASSERT_TRUE(d.ok()) << message_of(d.error());
+  EXPECT_GE(d->repair.split_vertices, 1u);
+  EXPECT_GE(d->fragments.size(), 2u);
+  double area = 0;
+  for (const FragmentMesh& f : d->fragments) {
+    const SolidMesh s = solid_of(f);
+    const Box3 b = bounds(s);
+    // The record stores the plane quantized in the mesh's frame: 1.6e-4 from x here.
+    EXPECT_TRUE(b.max[0] <= x + 1e-3 || b.min[0] >= x - 1e-3) << f.name;
     area += area_of(s);
   }
   const double want = area_of(solid_from_mesh(m));

@@ -58,16 +58,21 @@ int fail_mesh(const std::string& path, const MeshFile& file, const Error& e) {
 // 3 parts (3 solids)".
 std::string repair_summary(const MeshRepairReport& r) {
   std::string s;
-  auto item = [&s](size_t n, const char* what) {
+  auto item = [&s](size_t n, const char* one, const char* many, const char* what) {
     if (n == 0) return;
     if (!s.empty()) s += ", ";
     s += std::to_string(n);
     s += " ";
+    s += n == 1 ? one : many;
     s += what;
   };
-  item(r.duplicate_triangles, "duplicate triangles removed");
-  item(r.degenerate_triangles, "repeated-vertex triangles removed");
-  item(r.flipped_triangles, "triangles flipped (consistent orientation, closed parts outward)");
+  item(r.duplicate_triangles, "duplicate triangle", "duplicate triangles", " removed");
+  item(r.degenerate_triangles, "repeated-vertex triangle", "repeated-vertex triangles",
+       " removed");
+  item(r.flipped_triangles, "triangle", "triangles",
+       " flipped (consistent orientation, closed parts outward)");
+  item(r.split_vertices, "vertex", "vertices",
+       " copied where surface fans meet at a point (non-manifold)");
   if (r.parts > 1) {  // one part: the surface-mode warning says what it is
     if (!s.empty()) s += "; ";
     s += std::to_string(r.parts);
@@ -86,7 +91,8 @@ nlohmann::json repair_json(const MeshRepairReport& r) {
                       {"flipped_triangles", r.flipped_triangles},
                       {"parts", r.parts},
                       {"solid_parts", r.solid_parts},
-                      {"surface_parts", r.surface_parts}};
+                      {"surface_parts", r.surface_parts},
+                      {"split_vertices", r.split_vertices}};
   if (!r.surface_reason.empty()) j["surface_reason"] = r.surface_reason;
   return j;
 }

@@ -26,6 +26,10 @@ struct MeshRepairReport {
   size_t solid_parts = 0;           // closed, outward, self-intersection-free: cut as solids
   size_t surface_parts = 0;         // the others: cut as open surfaces (surface mode only)
   std::string surface_reason;  // why the first surface part is not a solid (check_solid()'s words)
+  // Copies of vertices where fans of a surface part meet only at the vertex (non-manifold, a
+  // pinch) or along an edge used twice in one direction: each fan gets its own (same position),
+  // so the surface can be cut. Solid parts never have any.
+  size_t split_vertices = 0;
   bool repaired() const {
     return duplicate_triangles + degenerate_triangles + flipped_triangles != 0;
   }
@@ -60,7 +64,11 @@ struct PrepareMeshOptions {
 // 4. each closed part is check_solid()ed with `engine`: passing parts are solids, fractured on
 //    their own (so separate parts may touch or overlap each other: a character's body, eyes and
 //    buttons); the others are surfaces (the glTF Duck is one: a single closed shell whose
-//    triangles cross in 4 places).
+//    triangles cross in 4 places);
+// 5. in each surface part, a vertex where fans of triangles meet only at that point, or along an
+//    edge both use in one direction, gets a copy per fan (MeshRepairReport::split_vertices): the
+//    surface is then a 2-manifold with boundary that the engine can cut (the cow of ../shared has
+//    such a pinched vertex).
 // A mesh that is one solid part needing no repair is returned as it is (same bytes).
 // Errors: kInvalidMesh when a part is not a solid and !options.surface: for a one-part mesh the
 // message is check_solid()'s ("mesh: not closed: 3 boundary edges (...)"), else it names the

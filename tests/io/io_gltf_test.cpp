@@ -668,11 +668,13 @@ TEST(Gltf, InstancesComposeTheNodeHierarchyOfTheDefaultScene) {
   // 2*Rz*(10,0,0)
   const float want[16] = {0, 2, 0, 0, -2, 0, 0, 0, 0, 0, 2, 0, 1, 22, 3, 1};
   for (size_t i = 0; i < 16; ++i) EXPECT_NEAR(t[i], want[i], 1e-6) << i;
+  EXPECT_FALSE(m->mesh().has_several_transforms());
   // Without a default scene, every scene is instanced.
   f.j.erase("scene");
   auto all = MeshFile::load(write_fixture(f, dir.path(), "tree2", Layout::kGlb));
   ASSERT_TRUE(all);
   EXPECT_EQ(all->mesh().instances.size(), 2u);
+  EXPECT_TRUE(all->mesh().has_several_transforms());  // the child's and 'other scene''s
   // A node reached twice is not a tree.
   f.j["nodes"][1]["children"] = {0};
   auto cyc = MeshFile::load(write_fixture(f, dir.path(), "cycle", Layout::kGlb));
@@ -694,6 +696,7 @@ TEST(Gltf, GpuInstancingGivesOneInstancePerInstance) {
   ASSERT_EQ(m->mesh().instances.size(), 3u);
   EXPECT_EQ(m->mesh().instances[1].transform[12], 5.0f);
   EXPECT_EQ(m->mesh().instances[2].transform[13], 7.0f);
+  EXPECT_TRUE(m->mesh().has_several_transforms());
 }
 
 TEST(Gltf, MorphTargetDeltasAreNotInTheReservoirAndStayUnchanged) {

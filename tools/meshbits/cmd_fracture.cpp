@@ -246,14 +246,6 @@ struct FractureArgs {
   bool json = false, quiet = false, overwrite = false, surface = false;
 };
 
-// True when the mesh's instances place its triangles with more than one transform (several
-// nodes, GPU instancing, meshes under different nodes): write_fragments() uses the first.
-bool several_transforms(const Mesh& m) {
-  for (const Instance& i : m.instances)
-    if (i.transform != m.instances[0].transform) return true;
-  return false;
-}
-
 // The names of a fragment's attribute channels (--json).
 nlohmann::json attribute_names(const FragmentMesh& f) {
   nlohmann::json names = nlohmann::json::array();
@@ -330,7 +322,7 @@ int run_fracture(const FractureArgs& a) {
   Result<SurfaceAttributes> attributes = file->surface_attributes();
   if (!attributes) return fail(a.input, attributes.error());
   const double load_ms = ms_since(t_start);
-  if (!a.quiet && several_transforms(file->mesh()))
+  if (!a.quiet && file->mesh().has_several_transforms())
     std::cerr << "meshbits: warning: " << a.input
               << ": the mesh is drawn by several nodes or with different transforms; the fragments "
                  "are placed with the first one's\n";

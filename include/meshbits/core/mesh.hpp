@@ -30,6 +30,14 @@ struct Mesh {
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
+  // True when the instances draw triangles with more than one transform (several nodes, GPU
+  // instancing, meshes under different nodes). write_fragments() places the pieces with the first
+  // instance's transform only: a caller may warn (the meshbits CLI does).
+  bool has_several_transforms() const {
+    for (const Instance& i : instances)
+      if (i.transform != instances[0].transform) return true;
+    return false;
+  }
 };
 
 // One piece of a fractured mesh (decode_fracture() makes them, write_fragments_glb() writes

@@ -257,7 +257,8 @@ struct FragmentWriteOptions {
 // glTF/GLB: the scene has one node named `<source stem>` carrying the transform of the source's
 //   first instance (Mesh::instances[0]; no matrix when it is the identity), so the pieces sit
 //   where the mesh was; with several instances (copies, or meshes under different nodes) only the
-//   first one's transform is used (the fracture is of the mesh in its own frame). Its children:
+//   first one's transform is used (the fracture is of the mesh in its own frame;
+//   Mesh::has_several_transforms() tells). Its children:
 //   one node + mesh per fragment (named, translated by `offset`), one primitive per material
 //   (source materials ascending, then the default material, then the interior one), all sharing
 //   the fragment's POSITION and attribute accessors. Every FragmentMesh::attributes channel is a

@@ -723,7 +723,37 @@ TEST(FractureCli, SkinnedAndMorphedInputsAreRefused) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("skinned"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bake"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--rest-pose"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "f.glb"));
+}
+
+// A skinned mesh takes a fracture record with a warning that 'fracture' needs --rest-pose; with
+// it the rest pose breaks into sealed, static pieces (no skin, no JOINTS/WEIGHTS) that validate.
+TEST(FractureCli, SkinnedMeshBreaksIntoStaticPiecesOfItsRestPoseWithRestPose) {
+  MESHBITS_REQUIRE_SHARED(rigged, "gltf/RiggedSimple/glTF-Binary/RiggedSimple.glb");
+  TempDir dir;
+  const fs::path data = fs::path(MESHBITS_DATA_DIR);
+  const fs::path enc = dir / "rigged.glb", pieces = dir / "pieces.glb";
+  CliRun e = meshbits({"encode-fracture", rigged.string(), (data / "recipes/sphere_plane.json").string(),
+                       "-o", enc.string()});
+  ASSERT_EQ(e.code, 0) << e.err;
+  EXPECT_NE(e.err.find("warning"), std::string::npos) << e.err;
+  EXPECT_NE(e.err.find("--rest-pose"), std::string::npos) << e.err;
+  EXPECT_NE(meshbits({"fracture", enc.string(), "-o", pieces.string()}).code, 0);
+  EXPECT_FALSE(fs::exists(pieces));
+  CliRun f = meshbits({"fracture", enc.string(), "-o", pieces.string(), "--rest-pose"});
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(f.err.find("static pieces of the rest pose"), std::string::npos) << f.err;
+  expect_valid_gltf(pieces);
+  const std::vector<GlbFragment> frags = expect_sealed_fragments(enc, pieces);
+  EXPECT_EQ(frags.size(), 2u);
+  auto out = MeshFile::load(pieces);
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_TRUE(out->check_static().ok()) << "the pieces are static";
+  auto attrs = out->surface_attributes();
+  ASSERT_TRUE(attrs.ok());
+  for (const AttributeChannel& c : attrs->channels)
+    EXPECT_TRUE(c.name.rfind("JOINTS_", 0) != 0 && c.name.rfind("WEIGHTS_", 0) != 0) << c.name;
 }
 
 }  // namespace

@@ -159,6 +159,13 @@ int run_encode(const EncodeArgs& a) {
   if (Result<void> w = file->check_writable(); !w) return fail(a.input, w.error());
   if (!check_finite(a.input, Reservoir(file->positions()), code)) return code;
   if (file->mesh().triangle_count() == 0) return fail_no_triangles(a.input);
+  // A record in a skinned or morphed mesh is kept, but 'fracture' refuses such a mesh unless told
+  // to cut its rest pose: say so now rather than when the file is used.
+  if (!a.quiet && !file->check_static())
+    std::cerr << "meshbits: warning: " << a.input
+              << ": the mesh is skinned or has morph targets: a fracture cuts its rest pose, so "
+                 "'meshbits fracture' refuses it unless --rest-pose (static pieces that do not "
+                 "follow the skeleton or the targets)\n";
   RecipeJsonOptions ro;
   ro.source = a.recipe;  // encode_fracture() checks the cutters against the mesh's box
   Result<Recipe> recipe = read_recipe_json(a.recipe, ro);
@@ -243,7 +250,7 @@ struct FractureArgs {
   std::string input, output, name, interior_material = "interior";
   double explode = 0;
   uint32_t threads = 0;
-  bool json = false, quiet = false, overwrite = false, surface = false;
+  bool json = false, quiet = false, overwrite = false, surface = false, rest_pose = false;
 };
 
 // The names of a fragment's attribute channels (--json).
@@ -316,8 +323,16 @@ int run_fracture(const FractureArgs& a) {
   const std::vector<std::filesystem::path> inputs = file->input_files();
   if (auto refused = refuse_output_over_input(a.output, inputs, false)) return *refused;
   if (!check_finite(a.input, Reservoir(file->positions()), code)) return code;
-  // Skinned or morphed meshes: the pieces of the rest pose would not follow the skeleton.
-  if (Result<void> st = file->check_static(); !st) return fail(a.input, st.error());
+  // Skinned or morphed meshes: the pieces of the rest pose would not follow the skeleton, so only
+  // with --rest-pose (static pieces; skin attributes and morph targets are not carried).
+  if (Result<void> st = file->check_static(); !st) {
+    if (!a.rest_pose)
+      return fail(a.input, st.error(), "or pass --rest-pose to break the rest pose into static pieces");
+    if (!a.quiet)
+      std::cerr << "meshbits: " << a.input
+                << ": skinned or morphed: the fragments are static pieces of the rest pose "
+                   "(--rest-pose)\n";
+  }
   // The surface's attributes and materials, carried into the fragments (issue 9).
   Result<SurfaceAttributes> attributes = file->surface_attributes();
   if (!attributes) return fail(a.input, attributes.error());
@@ -491,6 +506,9 @@ void add_fracture(CLI::App& app, Commands& out) {
   cmd->add_flag("--surface", a->surface,
                 "Cut parts that are not closed solids (open meshes, self-intersecting shells) as "
                 "open surfaces, without caps (closed parts are still sealed)");
+  cmd->add_flag("--rest-pose", a->rest_pose,
+                "Cut a skinned or morphed mesh's rest pose into static pieces (refused otherwise: "
+                "the pieces would not follow the skeleton or the morph targets)");
   cmd->add_option("--name", a->name,
                   "Fracture record to use (default: 'fracture', or the only fracture record)");
   cmd->add_option("--threads", a->threads,
@@ -505,7 +523,8 @@ void add_fracture(CLI::App& app, Commands& out) {
       "copied);\n"
       "they sit under a node with the input's node transform. Cut faces get the interior "
       "material.\n"
-      "Skinned or morphed inputs are refused. The output is byte-identical on every run.\n"
+      "Skinned or morphed inputs are refused unless --rest-pose. The output is byte-identical on "
+      "every run.\n"
       "Duplicate triangles and inconsistent orientation are repaired exactly (reported); separate "
       "closed parts are cut one by one.");
   out.push_back({cmd, [a] { return run_fracture(*a); }});

@@ -12,6 +12,7 @@
 
 #include "meshbits/fracture/boolean.hpp"
 #include "meshbits/fracture/cutter.hpp"
+#include "meshbits/fracture/noise.hpp"
 #include "volume_internal.hpp"
 #include "solid_check_internal.hpp"
 
@@ -68,12 +69,19 @@ Result<SolidMesh> build_plane(const Recipe& recipe, const PlaneCutter& plane, co
   // (-1 + 2i/q in double), then passed to the float evaluator.
   const uint32_t side = q + 1;
   std::vector<double> samples(size_t{side} * side);
+  // A row at once through the batch evaluator: plane_displacement()'s values bit for bit
+  // (strength * eval_noise(graph, u, v)).
+  const bool has_noise = static_cast<size_t>(plane.noise) < recipe.noises.size();
   auto row = [&](size_t j) {
+    if (!has_noise) return;  // plane_displacement() is 0
     const float v = static_cast<float>(-1 + 2.0 * static_cast<double>(j) / q);
+    std::vector<float> uv(2 * size_t{side}), out(side);
     for (uint32_t i = 0; i <= q; ++i) {
-      const float u = static_cast<float>(-1 + 2.0 * i / q);
-      samples[j * side + i] = double{plane_displacement(recipe, plane, u, v)};
+      uv[2 * i] = static_cast<float>(-1 + 2.0 * i / q);
+      uv[2 * i + 1] = v;
     }
+    eval_noise_2d(recipe.noises[static_cast<size_t>(plane.noise)], uv, out);
+    for (uint32_t i = 0; i <= q; ++i) samples[j * side + i] = double{plane.strength * out[i]};
   };
   if (samples.size() >= 4096)
     tbb::parallel_for(size_t{0}, size_t{side}, row);
@@ -133,17 +141,29 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
   if (!region.empty()) range = volume_sample_range(p, region);
   // Sample the field on the builder's grid (-1 + spacing * i, x fastest) in parallel, the
   // samples the region needs only; the builder takes the table over as its grid.
+  // A slab's samples go through the batch evaluator at once (the same values as
+  // volume_density() point by point: eval_noise()'s batch form is bit-identical).
   std::vector<double> values(size_t{q} * q * q);
+  const bool has_noise = vol.noise >= 0 && static_cast<size_t>(vol.noise) < recipe.noises.size();
   auto slab = [&](size_t k) {
     const float z = static_cast<float>(-1 + spacing * static_cast<double>(k));
+    std::vector<float> xyz;
+    std::vector<size_t> at;  // index in `values` of each point
+    xyz.reserve(3 * size_t{q} * q);
+    at.reserve(size_t{q} * q);
     for (uint32_t j = 0; j < q; ++j) {
       const float y = static_cast<float>(-1 + spacing * j);
       for (uint32_t i = 0; i < q; ++i) {
         if (!range.all && !range.contains(i, j, static_cast<uint32_t>(k))) continue;  // not needed
         const float x = static_cast<float>(-1 + spacing * i);
-        values[(k * q + j) * q + i] = double{volume_density(recipe, vol, x, y, z)};
+        xyz.insert(xyz.end(), {x, y, z});
+        at.push_back((k * q + j) * q + i);
       }
     }
+    if (!has_noise) return;  // volume_density() is 0 (the table starts at 0)
+    std::vector<float> out(at.size());
+    eval_noise(recipe.noises[static_cast<size_t>(vol.noise)], xyz, out);
+    for (size_t m = 0; m < at.size(); ++m) values[at[m]] = double{out[m]};
   };
   if (values.size() >= 4096)
     tbb::parallel_for(size_t{0}, size_t{q}, slab);

@@ -172,18 +172,22 @@ float perlin3(float x, float y, float z) {
 
 namespace {
 
-float gradient(bool simplex, P3 p, uint32_t seed, bool is3d) {
-  // The shift of the last seed this thread used (a graph's sources are evaluated over and over).
-  thread_local uint32_t last_seed = 0;
-  thread_local P3 last_shift = seed_shift(0);
-  if (seed != last_seed) last_shift = seed_shift(seed), last_seed = seed;
-  const P3 s = last_shift;
+// Gradient noise at p shifted by the seed's domain shift `s` (seed_shift()).
+float gradient_shifted(bool simplex, P3 p, P3 s, bool is3d) {
   if (is3d) {
     const glm::vec3 q(p.x + s.x, p.y + s.y, p.z + s.z);
     return simplex ? glm::simplex(q) : perlin3(q.x, q.y, q.z);
   }
   const glm::vec2 q(p.x + s.x, p.y + s.y);
   return simplex ? glm::simplex(q) : glm::perlin(q);
+}
+
+float gradient(bool simplex, P3 p, uint32_t seed, bool is3d) {
+  // The shift of the last seed this thread used (a graph's sources are evaluated over and over).
+  thread_local uint32_t last_seed = 0;
+  thread_local P3 last_shift = seed_shift(0);
+  if (seed != last_seed) last_shift = seed_shift(seed), last_seed = seed;
+  return gradient_shifted(simplex, p, last_shift, is3d);
 }
 
 float value_noise(P3 p, uint32_t seed, bool is3d) {
@@ -333,6 +337,195 @@ struct Evaluator {
 
 float finite_or_zero(float v) { return std::isfinite(v) ? v : 0.0f; }
 
+// Evaluator::eval over n points at once (structure of arrays): node by node instead of point by
+// point, so the graph is walked once per batch and each node's loop runs over plain arrays. Every
+// point gets exactly the float operations Evaluator::eval gives it (same expressions, same
+// order: the results are bit-identical, tested on random graphs in noise_test.cpp).
+class BatchEvaluator {
+ public:
+  BatchEvaluator(const std::vector<NoiseNode>& nodes, bool is3d, size_t n)
+      : nodes_(nodes), is3d_(is3d), n_(n), shift_(nodes.size()) {
+    for (size_t i = 0; i < nodes.size(); ++i)
+      if (nodes[i].op == NoiseOp::kPerlin || nodes[i].op == NoiseOp::kSimplex)
+        shift_[i] = seed_shift(nodes[i].seed);
+  }
+
+  // out[k] = node i at (x[k], y[k], z[k]), k < n.
+  void eval(size_t i, const float* x, const float* y, const float* z, float* out, size_t depth) {
+    const NoiseNode& nd = nodes_[i];
+    const size_t n = n_;
+    // A child reference that is not earlier in the list reads as 0, as in Evaluator::eval.
+    auto in = [&](uint32_t j, const float* qx, const float* qy, const float* qz, float* o) {
+      if (j < i)
+        eval(j, qx, qy, qz, o, depth + 1);
+      else
+        std::fill(o, o + n, 0.0f);
+    };
+    switch (nd.op) {
+      case NoiseOp::kPerlin:
+      case NoiseOp::kSimplex: {
+        const bool simplex = nd.op == NoiseOp::kSimplex;
+        const P3 sh = shift_[i];
+        for (size_t k = 0; k < n; ++k)
+          out[k] = gradient_shifted(simplex, {safe(x[k]), safe(y[k]), safe(z[k])}, sh, is3d_);
+        return;
+      }
+      case NoiseOp::kValue:
+        for (size_t k = 0; k < n; ++k) out[k] = value_noise({safe(x[k]), safe(y[k]), safe(z[k])}, nd.seed, is3d_);
+        return;
+      case NoiseOp::kWorleyF1:
+      case NoiseOp::kWorleyF2F1:
+        for (size_t k = 0; k < n; ++k) {
+          float f1 = 0, f2 = 0;
+          worley({safe(x[k]), safe(y[k]), safe(z[k])}, nd.seed, is3d_, &f1, &f2);
+          out[k] = nd.op == NoiseOp::kWorleyF1 ? f1 : f2 - f1;
+        }
+        return;
+      case NoiseOp::kLength:
+        for (size_t k = 0; k < n; ++k) out[k] = std::sqrt(x[k] * x[k] + y[k] * y[k] + z[k] * z[k]);
+        return;
+      case NoiseOp::kFbm:
+      case NoiseOp::kRidged:
+      case NoiseOp::kBillow: {
+        static constexpr P3 kShift = {1.7f, 9.2f, 5.3f};
+        float* qx = slot(depth, 0);
+        float* qy = slot(depth, 1);
+        float* qz = slot(depth, 2);
+        float* v = slot(depth, 3);
+        std::fill(out, out + n, 0.0f);  // the sums
+        float norm = 0, amp = 1, freq = 1;
+        const uint32_t octaves = std::min<uint32_t>(nd.octaves, 16);
+        for (uint32_t o = 0; o < octaves; ++o) {
+          const float fo = static_cast<float>(o);
+          for (size_t k = 0; k < n; ++k) {
+            qx[k] = x[k] * freq + fo * kShift.x;
+            qy[k] = y[k] * freq + fo * kShift.y;
+            qz[k] = is3d_ ? z[k] * freq + fo * kShift.z : z[k] * freq;
+          }
+          in(nd.a, qx, qy, qz, v);
+          if (nd.op == NoiseOp::kFbm) {
+            for (size_t k = 0; k < n; ++k) out[k] += amp * v[k];
+          } else if (nd.op == NoiseOp::kRidged) {
+            for (size_t k = 0; k < n; ++k) {
+              const float r = 1.0f - std::fabs(v[k]);
+              out[k] += amp * r * r;
+            }
+          } else {
+            for (size_t k = 0; k < n; ++k) out[k] += amp * (2.0f * std::fabs(v[k]) - 1.0f);
+          }
+          norm += amp;
+          amp *= nd.p[1];
+          freq *= nd.p[0];
+        }
+        if (norm <= 0) {
+          std::fill(out, out + n, 0.0f);
+        } else if (nd.op == NoiseOp::kRidged) {
+          for (size_t k = 0; k < n; ++k) out[k] = 2.0f * out[k] / norm - 1.0f;
+        } else {
+          for (size_t k = 0; k < n; ++k) out[k] = out[k] / norm;
+        }
+        return;
+      }
+      case NoiseOp::kScale:
+      case NoiseOp::kOffset:
+      case NoiseOp::kRotate: {
+        float* qx = slot(depth, 0);
+        float* qy = slot(depth, 1);
+        float* qz = slot(depth, 2);
+        for (size_t k = 0; k < n; ++k) {
+          P3 q;
+          if (nd.op == NoiseOp::kScale)
+            q = {x[k] * nd.p[0], y[k] * nd.p[1], z[k] * nd.p[2]};
+          else if (nd.op == NoiseOp::kOffset)
+            q = {x[k] + nd.p[0], y[k] + nd.p[1], z[k] + nd.p[2]};
+          else
+            q = rotate({x[k], y[k], z[k]}, nd.p);
+          qx[k] = q.x, qy[k] = q.y, qz[k] = q.z;
+        }
+        in(nd.a, qx, qy, qz, out);
+        return;
+      }
+      case NoiseOp::kWarp: {
+        const float kw = nd.p[0];
+        float* qx = slot(depth, 0);
+        float* qy = slot(depth, 1);
+        float* qz = slot(depth, 2);
+        float* wx = slot(depth, 3);
+        float* wy = slot(depth, 4);
+        float* wz = slot(depth, 5);
+        in(nd.b, x, y, z, wx);
+        for (size_t k = 0; k < n; ++k) qx[k] = x[k] + 5.2f, qy[k] = y[k] + 1.3f, qz[k] = z[k] + 7.7f;
+        in(nd.b, qx, qy, qz, wy);
+        if (is3d_) {
+          for (size_t k = 0; k < n; ++k) qx[k] = x[k] + 1.7f, qy[k] = y[k] + 9.2f, qz[k] = z[k] + 3.1f;
+          in(nd.b, qx, qy, qz, wz);
+        } else {
+          std::fill(wz, wz + n, 0.0f);
+        }
+        for (size_t k = 0; k < n; ++k)
+          qx[k] = x[k] + kw * wx[k], qy[k] = y[k] + kw * wy[k], qz[k] = z[k] + kw * wz[k];
+        in(nd.a, qx, qy, qz, out);
+        return;
+      }
+      case NoiseOp::kAdd:
+      case NoiseOp::kMultiply:
+      case NoiseOp::kMin:
+      case NoiseOp::kMax: {
+        float* b = slot(depth, 0);
+        in(nd.a, x, y, z, out);
+        in(nd.b, x, y, z, b);
+        for (size_t k = 0; k < n; ++k) {
+          const float a = out[k];
+          out[k] = nd.op == NoiseOp::kAdd        ? a + b[k]
+                   : nd.op == NoiseOp::kMultiply ? a * b[k]
+                   : nd.op == NoiseOp::kMin      ? std::min(a, b[k])
+                                                 : std::max(a, b[k]);
+        }
+        return;
+      }
+      case NoiseOp::kAbs:
+        in(nd.a, x, y, z, out);
+        for (size_t k = 0; k < n; ++k) out[k] = std::fabs(out[k]);
+        return;
+      case NoiseOp::kClamp:
+        in(nd.a, x, y, z, out);
+        for (size_t k = 0; k < n; ++k) out[k] = std::min(std::max(out[k], nd.p[0]), nd.p[1]);
+        return;
+      case NoiseOp::kRemap: {
+        const float d = nd.p[1] - nd.p[0];
+        if (d == 0) {
+          std::fill(out, out + n, nd.p[2]);
+          return;
+        }
+        in(nd.a, x, y, z, out);
+        for (size_t k = 0; k < n; ++k) out[k] = nd.p[2] + (out[k] - nd.p[0]) / d * (nd.p[3] - nd.p[2]);
+        return;
+      }
+      case NoiseOp::kConstant:
+        std::fill(out, out + n, nd.p[0]);
+        return;
+    }
+    std::fill(out, out + n, 0.0f);
+  }
+
+ private:
+  static constexpr size_t kSlots = 6;  // arrays a node needs for itself (warp: q and w)
+  // Array `s` of depth `depth` (n floats), kept for the batch: a node's children run one level
+  // deeper, so they never overwrite what it is still reading.
+  float* slot(size_t depth, size_t s) {
+    if (depth >= scratch_.size()) scratch_.resize(depth + 1);
+    std::vector<float>& v = scratch_[depth];
+    if (v.empty()) v.resize(kSlots * n_);
+    return v.data() + s * n_;
+  }
+
+  const std::vector<NoiseNode>& nodes_;
+  bool is3d_;
+  size_t n_;
+  std::vector<P3> shift_;
+  std::vector<std::vector<float>> scratch_;
+};
+
 std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
@@ -474,7 +667,32 @@ float eval_noise(const NoiseGraph& graph, float x, float y, float z) {
 
 void eval_noise(const NoiseGraph& graph, std::span<const float> xyz, std::span<float> out) {
   assert(xyz.size() == out.size() * 3);
-  for (size_t i = 0; i < out.size(); ++i) out[i] = eval_noise(graph, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  const size_t n = out.size();
+  if (n == 0) return;
+  if (graph.nodes.empty()) {
+    std::fill(out.begin(), out.end(), 0.0f);
+    return;
+  }
+  std::vector<float> soa(3 * n);
+  for (size_t k = 0; k < n; ++k) soa[k] = xyz[3 * k], soa[n + k] = xyz[3 * k + 1], soa[2 * n + k] = xyz[3 * k + 2];
+  BatchEvaluator e(graph.nodes, true, n);
+  e.eval(graph.nodes.size() - 1, soa.data(), soa.data() + n, soa.data() + 2 * n, out.data(), 0);
+  for (float& v : out) v = finite_or_zero(v);
+}
+
+void eval_noise_2d(const NoiseGraph& graph, std::span<const float> xy, std::span<float> out) {
+  assert(xy.size() == out.size() * 2);
+  const size_t n = out.size();
+  if (n == 0) return;
+  if (graph.nodes.empty()) {
+    std::fill(out.begin(), out.end(), 0.0f);
+    return;
+  }
+  std::vector<float> soa(3 * n, 0.0f);  // z = 0, as eval_noise(graph, x, y)
+  for (size_t k = 0; k < n; ++k) soa[k] = xy[2 * k], soa[n + k] = xy[2 * k + 1];
+  BatchEvaluator e(graph.nodes, false, n);
+  e.eval(graph.nodes.size() - 1, soa.data(), soa.data() + n, soa.data() + 2 * n, out.data(), 0);
+  for (float& v : out) v = finite_or_zero(v);
 }
 
 }  // namespace meshbits

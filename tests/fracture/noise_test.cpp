@@ -274,6 +274,58 @@ TEST(Noise, Batch_EqualsScalar) {
     EXPECT_EQ(std::bit_cast<uint32_t>(out[i]), std::bit_cast<uint32_t>(eval_noise(g, pts[i][0], pts[i][1], pts[i][2])));
 }
 
+// The batch evaluator walks the graph node by node over arrays; every point must get exactly the
+// scalar evaluator's bits. 400 random graphs over every op (random children, some referring
+// forward, which reads as 0; remaps with an empty range; octaves 0..5), each on 64 points that
+// include huge, tiny, negative-zero and NaN coordinates.
+TEST(Noise, Batch_EqualsScalarOnRandomGraphsOfEveryOp) {
+  std::mt19937 rng(20261222);
+  auto pick = [&](uint32_t n) { return std::uniform_int_distribution<uint32_t>(0, n - 1)(rng); };
+  std::uniform_real_distribution<float> param(-3, 3);
+  size_t graphs = 0, ops_seen = 0;
+  std::vector<int> seen(kNoiseOpCount, 0);
+  while (graphs < 400) {
+    NoiseGraph g;
+    const uint32_t count = 1 + pick(9);
+    for (uint32_t i = 0; i < count; ++i) {
+      NoiseNode n;
+      n.op = static_cast<NoiseOp>(pick(kNoiseOpCount));
+      const uint32_t limit = i + (pick(8) == 0 ? 2 : 0);  // now and then a forward reference
+      n.a = limit ? pick(limit) : 0;
+      n.b = limit ? pick(limit) : 0;
+      n.seed = pick(1000);
+      n.octaves = pick(6);
+      for (float& v : n.p) v = param(rng);
+      if (n.op == NoiseOp::kRemap && pick(4) == 0) n.p[1] = n.p[0];
+      if (n.op == NoiseOp::kFbm || n.op == NoiseOp::kRidged || n.op == NoiseOp::kBillow)
+        n.p[0] = 1.5f + 0.5f * std::fabs(n.p[0]), n.p[1] = 0.2f + 0.1f * std::fabs(n.p[1]);
+      g.nodes.push_back(n);
+    }
+    if (noise_operations(g) > 20000) continue;  // keep the test fast, not the graph valid
+    ++graphs;
+    for (const NoiseNode& n : g.nodes) seen[static_cast<size_t>(n.op)] = 1;
+    std::vector<std::array<float, 3>> pts = points(60, 5, static_cast<uint32_t>(graphs));
+    pts.push_back({1e30f, -1e30f, 3});
+    pts.push_back({-0.0f, 1e-40f, -1e-30f});
+    pts.push_back({std::nanf(""), 0.5f, 0.25f});
+    pts.push_back({2e6f, -7e5f, 123456.75f});
+    std::vector<float> xyz, xy, out(pts.size()), out2(pts.size());
+    for (const auto& p : pts) xyz.insert(xyz.end(), p.begin(), p.end()), xy.insert(xy.end(), {p[0], p[1]});
+    eval_noise(g, xyz, out);
+    eval_noise_2d(g, xy, out2);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const float want = eval_noise(g, pts[i][0], pts[i][1], pts[i][2]);
+      ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), std::bit_cast<uint32_t>(want))
+          << "graph " << graphs << " point " << i << ": " << out[i] << " vs " << want;
+      const float want2 = eval_noise(g, pts[i][0], pts[i][1]);
+      ASSERT_EQ(std::bit_cast<uint32_t>(out2[i]), std::bit_cast<uint32_t>(want2))
+          << "2D: graph " << graphs << " point " << i << ": " << out2[i] << " vs " << want2;
+    }
+  }
+  for (int s : seen) ops_seen += static_cast<size_t>(s);
+  EXPECT_EQ(ops_seen, static_cast<size_t>(kNoiseOpCount));
+}
+
 TEST(Noise, Validate_RejectsForwardInputsAndRanges) {
   NoiseGraph g = fractal(NoiseOp::kFbm, NoiseOp::kPerlin, 4);
   EXPECT_TRUE(validate_noise_graph(g).ok());

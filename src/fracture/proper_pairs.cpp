@@ -343,7 +343,7 @@ bool prove(const SolidMesh& m, std::span<const TriangleRange> known, std::span<c
     bool area = false;
     for (int k = 0; k < 3 && !area; ++k) area = orient2d_axis(k, p[0], p[1], p[2]) != 0;
     if (!area) return false;       // zero area, or too thin to prove otherwise
-    for (int a = 0; a < 3; ++a) {  // plain comparisons: Box3::extend's fmin/fmax are calls
+    for (int a = 0; a < 3; ++a) {
       boxes[t].min[a] = std::min({p[0][a], p[1][a], p[2][a]});
       boxes[t].max[a] = std::max({p[0][a], p[1][a], p[2][a]});
       around.min[a] = std::min(around.min[a], boxes[t].min[a]);

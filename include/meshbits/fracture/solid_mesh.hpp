@@ -46,10 +46,12 @@ struct Box3 {
             -std::numeric_limits<double>::infinity()};
 
   bool empty() const { return !(min[0] <= max[0] && min[1] <= max[1] && min[2] <= max[2]); }
+  // A NaN coordinate leaves the box as it was (as std::fmin/fmax would, which GCC does not inline:
+  // they were 2% of a fracture).
   void extend(const Vec3d& p) {
     for (int a = 0; a < 3; ++a) {
-      min[a] = std::fmin(min[a], p[a]);
-      max[a] = std::fmax(max[a], p[a]);
+      if (p[a] < min[a]) min[a] = p[a];
+      if (p[a] > max[a]) max[a] = p[a];
     }
   }
   // Closed boxes: touching counts as overlapping.

@@ -35,53 +35,60 @@ Result<void> check_closed(const SolidMesh& s, std::string_view what) {
     if (a == b || b == c || a == c)
       return bad(what, "triangle " + std::to_string(t) + " repeats a vertex", "remove degenerate triangles");
   }
-  // Directed edges (from << 32 | to) with their triangle, sorted.
-  std::vector<std::pair<uint64_t, uint32_t>> edges(3 * nt);
+  // Directed edges (from << 32 | to) with their position 3 t + k (edge k of triangle t runs from
+  // corner k to corner k + 1), sorted; then each one's reverse, found by a merge with the
+  // reversed keys sorted the same way (two sorts and linear passes instead of a binary search
+  // per edge and per fan step: the fragment checks of a fracture spent 4% in here).
+  const size_t ne = 3 * nt;
+  std::vector<std::pair<uint64_t, uint32_t>> edges(ne);
   for (size_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
       const uint64_t from = s.triangles[3 * t + k], to = s.triangles[3 * t + (k + 1) % 3];
-      edges[3 * t + static_cast<size_t>(k)] = {from << 32 | to, static_cast<uint32_t>(t)};
+      edges[3 * t + static_cast<size_t>(k)] = {from << 32 | to, static_cast<uint32_t>(3 * t + static_cast<size_t>(k))};
     }
   std::sort(edges.begin(), edges.end());
-  auto find = [&](uint64_t key) -> const std::pair<uint64_t, uint32_t>* {
-    auto it = std::lower_bound(edges.begin(), edges.end(), std::pair<uint64_t, uint32_t>{key, 0});
-    return it != edges.end() && it->first == key ? &*it : nullptr;
-  };
-  size_t boundary = 0;
-  for (size_t i = 0; i < edges.size(); ++i) {
-    if (i + 1 < edges.size() && edges[i].first == edges[i + 1].first)
+  for (size_t i = 0; i + 1 < ne; ++i)
+    if (edges[i].first == edges[i + 1].first)
       return bad(what,
                  "edge " + std::to_string(edges[i].first >> 32) + "-" + std::to_string(edges[i].first & 0xffffffffu) +
                      " is used twice in the same direction (inconsistent orientation or a non-manifold edge)",
                  "orient the faces consistently and remove duplicate faces");
-    const uint64_t reverse = (edges[i].first & 0xffffffffu) << 32 | edges[i].first >> 32;
-    if (!find(reverse)) ++boundary;
+  // reverse_of[p]: the position of the edge running opposite to the edge at position p, or
+  // UINT32_MAX (a boundary edge).
+  std::vector<std::pair<uint64_t, uint32_t>> reversed(ne);
+  for (size_t i = 0; i < ne; ++i) {
+    const uint64_t key = edges[i].first;
+    reversed[i] = {(key & 0xffffffffu) << 32 | key >> 32, edges[i].second};
+  }
+  std::sort(reversed.begin(), reversed.end());
+  std::vector<uint32_t> reverse_of(ne, UINT32_MAX);
+  size_t boundary = 0;
+  for (size_t i = 0, j = 0; i < ne; ++i) {
+    while (j < ne && edges[j].first < reversed[i].first) ++j;
+    if (j < ne && edges[j].first == reversed[i].first)
+      reverse_of[reversed[i].second] = edges[j].second;
+    else
+      ++boundary;
   }
   if (boundary != 0)
     return bad(what, "not closed: " + std::to_string(boundary) + " boundary edges",
                "fracture needs a watertight mesh: fill its holes first, e.g. MeshLab 'Close Holes'");
   // Manifold vertices: the triangles around each vertex form one fan. The corner of triangle t at
-  // vertex v (t = v, b, c) is followed by the corner of the triangle across edge c -> v.
+  // vertex v (t = v, b, c) is followed by the corner of the triangle across edge c -> v: the
+  // reverse of that edge runs v -> c and starts at v's corner there.
   std::vector<uint32_t> corners_at(nv, 0);
   for (uint32_t v : s.triangles) ++corners_at[v];
-  std::vector<uint8_t> visited(3 * nt, 0);
   std::vector<uint8_t> vertex_seen(nv, 0);
-  for (size_t c0 = 0; c0 < 3 * nt; ++c0) {
+  for (size_t c0 = 0; c0 < ne; ++c0) {
     const uint32_t v = s.triangles[c0];
     if (vertex_seen[v]) continue;
     vertex_seen[v] = 1;
     uint32_t steps = 0;
     size_t c = c0;
     do {
-      visited[c] = 1;
       ++steps;
       const size_t t = c / 3, k = c % 3;
-      const uint32_t prev = s.triangles[3 * t + (k + 2) % 3];
-      const auto* e = find(uint64_t{v} << 32 | prev);  // edge v -> prev lives in the next triangle
-      const size_t tn = e->second;
-      size_t kn = 0;
-      while (s.triangles[3 * tn + kn] != v) ++kn;
-      c = 3 * tn + kn;
+      c = reverse_of[3 * t + (k + 2) % 3];  // edge prev -> v of t, reversed: v -> prev
     } while (c != c0 && steps <= corners_at[v]);
     if (steps != corners_at[v])
       return bad(what, "vertex " + std::to_string(v) + " is non-manifold (two cones of faces meet at one point)",

@@ -665,34 +665,34 @@ float eval_noise(const NoiseGraph& graph, float x, float y, float z) {
   return finite_or_zero(e.eval(graph.nodes.size() - 1, {x, y, z}));
 }
 
-void eval_noise(const NoiseGraph& graph, std::span<const float> xyz, std::span<float> out) {
-  assert(xyz.size() == out.size() * 3);
+namespace {
+
+// The batch forms: `dims` (2 or 3) floats per point in `points`; 2D points get z = 0, as the
+// scalar eval_noise(graph, x, y).
+void eval_batch(const NoiseGraph& graph, std::span<const float> points, size_t dims, std::span<float> out) {
+  assert(points.size() == out.size() * dims);
   const size_t n = out.size();
   if (n == 0) return;
   if (graph.nodes.empty()) {
     std::fill(out.begin(), out.end(), 0.0f);
     return;
   }
-  std::vector<float> soa(3 * n);
-  for (size_t k = 0; k < n; ++k) soa[k] = xyz[3 * k], soa[n + k] = xyz[3 * k + 1], soa[2 * n + k] = xyz[3 * k + 2];
-  BatchEvaluator e(graph.nodes, true, n);
+  std::vector<float> soa(3 * n, 0.0f);  // x, y, z arrays
+  for (size_t k = 0; k < n; ++k)
+    for (size_t a = 0; a < dims; ++a) soa[a * n + k] = points[dims * k + a];
+  BatchEvaluator e(graph.nodes, dims == 3, n);
   e.eval(graph.nodes.size() - 1, soa.data(), soa.data() + n, soa.data() + 2 * n, out.data(), 0);
   for (float& v : out) v = finite_or_zero(v);
 }
 
+}  // namespace
+
+void eval_noise(const NoiseGraph& graph, std::span<const float> xyz, std::span<float> out) {
+  eval_batch(graph, xyz, 3, out);
+}
+
 void eval_noise_2d(const NoiseGraph& graph, std::span<const float> xy, std::span<float> out) {
-  assert(xy.size() == out.size() * 2);
-  const size_t n = out.size();
-  if (n == 0) return;
-  if (graph.nodes.empty()) {
-    std::fill(out.begin(), out.end(), 0.0f);
-    return;
-  }
-  std::vector<float> soa(3 * n, 0.0f);  // z = 0, as eval_noise(graph, x, y)
-  for (size_t k = 0; k < n; ++k) soa[k] = xy[2 * k], soa[n + k] = xy[2 * k + 1];
-  BatchEvaluator e(graph.nodes, false, n);
-  e.eval(graph.nodes.size() - 1, soa.data(), soa.data() + n, soa.data() + 2 * n, out.data(), 0);
-  for (float& v : out) v = finite_or_zero(v);
+  eval_batch(graph, xy, 2, out);
 }
 
 }  // namespace meshbits

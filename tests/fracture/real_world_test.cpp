@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -312,6 +313,33 @@ TEST(RealWorld, GltfDuck_IsOneSelfIntersectingShellCutInSurfaceMode) {
   EXPECT_NEAR(area, want, 1e-6 * want);
 }
 
+// Encodes and decodes `recipe` (one plane x = const) into `m` in surface mode; expects every piece
+// on one side of the plane (within the record's quantization, 1.6e-4 on the cow) and the pieces'
+// areas to add up to the mesh's. Returns the decoded fracture (empty on failure).
+std::optional<DecodedFracture> surface_cut_along_x(Mesh& m, const Recipe& recipe, float x) {
+  EncodeFractureOptions eo;
+  eo.surface = true;
+  Result<EncodeFractureReport> enc = encode_fracture(ref(m), recipe, engine(), eo);
+  EXPECT_TRUE(enc.ok()) << message_of(enc.error());
+  if (!enc.ok()) return std::nullopt;
+  DecodeFractureOptions o;
+  o.surface = true;
+  Result<DecodedFracture> d = decode_fracture(m.positions, m.triangles, engine(), o);
+  EXPECT_TRUE(d.ok()) << message_of(d.error());
+  if (!d.ok()) return std::nullopt;
+  EXPECT_EQ(d->repair.split_vertices, enc->repair.split_vertices);
+  double area = 0;
+  for (const FragmentMesh& f : d->fragments) {
+    const SolidMesh s = solid_of(f);
+    const Box3 b = bounds(s);
+    EXPECT_TRUE(b.max[0] <= x + 1e-3 || b.min[0] >= x - 1e-3) << f.name;
+    area += area_of(s);
+  }
+  const double want = area_of(solid_from_mesh(m));
+  EXPECT_NEAR(area, want, 1e-6 * want);
+  return std::move(d).value();
+}
+
 // A square sheet with a triangular hole whose apex P touches the outer border: around P two fans
 // of triangles meet at the point only (a pinched, non-manifold vertex) in one edge-connected part.
 // Surface mode gives P a copy per fan (split_vertices) and cuts the sheet; before, the engine could
@@ -364,26 +392,10 @@ TEST(RealWorld, PinchedVertexOfASurface_IsCopiedPerFanAndTheSurfaceIsCut) {
   }
   // Vertical plane x = 0.7: a strip [0, 0.7] x [0, 3] and the rest (joined around the top).
   const Recipe recipe = plane_recipe({{{0.7f, -1, -1}, {0.7f, 4, -1}, {0.7f, 4, 2}, {0.7f, -1, 2}}});
-  EncodeFractureOptions eo;
-  eo.surface = true;
-  Result<EncodeFractureReport> enc = encode_fracture(ref(m), recipe, engine(), eo);
-  ASSERT_TRUE(enc.ok()) << message_of(enc.error());
-  EXPECT_EQ(enc->repair.split_vertices, 1u);
-  DecodeFractureOptions o;
-  o.surface = true;
-  Result<DecodedFracture> d = decode_fracture(m.positions, m.triangles, engine(), o);
-  ASSERT_TRUE(d.ok()) << message_of(d.error());
+  const std::optional<DecodedFracture> d = surface_cut_along_x(m, recipe, 0.7f);
+  ASSERT_TRUE(d);
   EXPECT_EQ(d->repair.split_vertices, 1u);
-  ASSERT_EQ(d->fragments.size(), 2u);
-  double area = 0;
-  for (const FragmentMesh& f : d->fragments) {
-    const SolidMesh s = solid_of(f);
-    const Box3 box = bounds(s);
-    EXPECT_TRUE(box.max[0] <= 0.7 + 1e-3 || box.min[0] >= 0.7 - 1e-3) << f.name;  // quantized plane
-    area += area_of(s);
-  }
-  const double want = area_of(solid_from_mesh(m));
-  EXPECT_NEAR(area, want, 1e-6 * want);
+  EXPECT_EQ(d->fragments.size(), 2u);
 }
 
 // The cow of ../shared has a pinched vertex (253): refused as a solid, cut in surface mode.
@@ -403,26 +415,10 @@ TEST(RealWorld, SharedCow_WithAPinchedVertexIsCutInSurfaceMode) {
   const float y0 = static_cast<float>(box.min[1] - 1), y1 = static_cast<float>(box.max[1] + 1);
   const float z0 = static_cast<float>(box.min[2] - 1), z1 = static_cast<float>(box.max[2] + 1);
   const Recipe recipe = plane_recipe({{{x, y0, z0}, {x, y1, z0}, {x, y1, z1}, {x, y0, z1}}});
-  EncodeFractureOptions eo;
-  eo.surface = true;
-  Result<EncodeFractureReport> enc = encode_fracture(ref(m), recipe, engine(), eo);
-  ASSERT_TRUE(enc.ok()) << message_of(enc.error());
-  DecodeFractureOptions o;
-  o.surface = true;
-  Result<DecodedFracture> d = decode_fracture(m.positions, m.triangles, engine(), o);
-  ASSERT_TRUE(d.ok()) << message_of(d.error());
+  const std::optional<DecodedFracture> d = surface_cut_along_x(m, recipe, x);
+  ASSERT_TRUE(d);
   EXPECT_GE(d->repair.split_vertices, 1u);
   EXPECT_GE(d->fragments.size(), 2u);
-  double area = 0;
-  for (const FragmentMesh& f : d->fragments) {
-    const SolidMesh s = solid_of(f);
-    const Box3 b = bounds(s);
-    // The record stores the plane quantized in the mesh's frame: 1.6e-4 from x here.
-    EXPECT_TRUE(b.max[0] <= x + 1e-3 || b.min[0] >= x - 1e-3) << f.name;
-    area += area_of(s);
-  }
-  const double want = area_of(solid_from_mesh(m));
-  EXPECT_NEAR(area, want, 1e-6 * want);
 }
 
 }  // namespace

@@ -15,7 +15,8 @@ if(NOT MESHBITS_WITH_RENDER)
   return()
 endif()
 
-meshbits_add_library(render src/render/camera.cpp src/render/image.cpp src/render/render_embree.cpp)
+meshbits_add_library(render src/render/camera.cpp src/render/image.cpp src/render/render_embree.cpp
+  src/render/textured_scene.cpp)
 target_link_libraries(meshbits_render PUBLIC meshbits_core PRIVATE embree TBB::tbb meshbits_warnings)
 # stb's headers are third-party: SYSTEM (no warnings from them).
 target_include_directories(meshbits_render SYSTEM PRIVATE /usr/include/stb)

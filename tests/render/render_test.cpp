@@ -180,6 +180,80 @@ TEST(Render, TextureIsSampledAtTheUvs) {
   EXPECT_EQ(render(std::span<const RenderMesh>(&rm, 1), o).status(), Status::kInvalidArgument);
 }
 
+// textured_scene(): a file's triangles split by instance and material. A quad of two triangles:
+// the lower right one in a textured material (the 2 x 2 colour block), the upper left one in a
+// material with only a base colour factor (blue). Seen head-on with ambient 1, each half shows its
+// material; two instances give a part per instance and material, with the instance's transform.
+TEST(Render, TexturedSceneSplitsByMaterialAndInstance) {
+  Mesh mesh;
+  mesh.positions = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+  mesh.triangles = {0, 1, 2, 0, 2, 3};
+  SurfaceAttributes attrs;
+  attrs.channels.push_back({"TEXCOORD_0", 2, {0, 1, 1, 1, 1, 0, 0, 1, 1, 0, 0, 0}});
+  attrs.materials = {0, 1};
+  std::vector<MaterialInfo> mats(2);
+  mats[0].name = "block";
+  mats[0].base_color_texcoord = 0;
+  mats[0].width = mats[0].height = 8;
+  const std::array<std::array<uint8_t, 4>, 4> block = {
+      {{255, 0, 0, 255}, {0, 255, 0, 255}, {0, 0, 255, 255}, {255, 255, 0, 255}}};
+  for (uint32_t y = 0; y < 8; ++y)
+    for (uint32_t x = 0; x < 8; ++x) {
+      const auto& c = block[(y / 4) * 2 + x / 4];
+      mats[0].rgba.insert(mats[0].rgba.end(), c.begin(), c.end());
+    }
+  mats[1].name = "blue";
+  mats[1].base_color = {0, 0, 1, 1};
+  Result<TexturedScene> scene = textured_scene(mesh, attrs, mats);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->meshes.size(), 2u);
+  EXPECT_EQ(scene->textured, 1u);
+  EXPECT_EQ(scene->meshes[0].texture, &scene->images[0]);
+  EXPECT_EQ(scene->meshes[1].texture, nullptr);
+  EXPECT_EQ(std::vector<uint32_t>(scene->meshes[1].triangles.begin(), scene->meshes[1].triangles.end()),
+            (std::vector<uint32_t>{0, 2, 3}));
+  // Moved (not copied), its meshes still point into it.
+  const TexturedScene moved = std::move(*scene);
+  RenderOptions o;
+  o.width = o.height = 64;
+  o.ambient = 1;
+  o.samples = 1;
+  Camera cam;
+  cam.projection = Projection::kOrthographic;
+  cam.eye = {0, 0, 3};
+  cam.half_height = 1;
+  o.camera = cam;
+  Result<Image> img = render(moved.meshes, o);
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  auto px = [&](uint32_t x, uint32_t y) {
+    const uint8_t* p = &img->rgba[4 * (size_t{y} * 64 + x)];
+    return std::array<int, 3>{p[0], p[1], p[2]};
+  };
+  EXPECT_EQ(px(50, 50), (std::array<int, 3>{255, 255, 0}));  // lower right: texel (1, 1)
+  EXPECT_EQ(px(50, 20), (std::array<int, 3>{0, 255, 0}));    // upper right, below the diagonal
+  EXPECT_EQ(px(10, 30), (std::array<int, 3>{0, 0, 255}));    // upper left: the blue factor
+
+  mesh.instances.resize(2);
+  mesh.instances[0].triangle_count = mesh.instances[1].triangle_count = 2;
+  mesh.instances[1].transform[12] = 5;
+  Result<TexturedScene> two = textured_scene(mesh, attrs, mats);
+  ASSERT_TRUE(two.ok()) << two.error().message;
+  ASSERT_EQ(two->meshes.size(), 4u);
+  EXPECT_EQ(two->textured, 2u);
+  EXPECT_EQ(two->meshes[2].transform[12], 5.0f);
+  EXPECT_EQ(two->meshes[2].texture, &two->images[0]);
+
+  // Refusals: no usable texture; materials that do not match the triangles; a range outside.
+  std::vector<MaterialInfo> plain = mats;
+  plain[0].rgba.clear();
+  EXPECT_EQ(textured_scene(mesh, attrs, plain).status(), Status::kUnsupported);
+  SurfaceAttributes short_materials = attrs;
+  short_materials.materials = {0};
+  EXPECT_EQ(textured_scene(mesh, short_materials, mats).status(), Status::kInvalidMesh);
+  mesh.instances[1].first_triangle = 1;
+  EXPECT_EQ(textured_scene(mesh, attrs, mats).status(), Status::kInvalidMesh);
+}
+
 // Wireframe: a quad [-1, 1]^2 of two triangles (diagonal from (-1, -1) to (1, 1)) seen head-on,
 // orthographic, 64 px for 2 units: along an image row the diagonal's line covers width x sqrt(2)
 // pixels; the triangles' insides keep the shading.

@@ -114,104 +114,6 @@ struct RenderArgs {
        json = false, quiet = false;
 };
 
-// What --texture draws: the file's triangles split by material, each part with its base colour
-// texture (corner UVs of its TEXCOORD_n) or its base colour factor. The spans point into `*this`.
-struct TexturedScene {
-  std::vector<Image> images;  // one per material (empty when it has no texture)
-  std::vector<std::vector<uint32_t>> triangles;
-  std::vector<std::vector<float>> corner_uv;
-  std::vector<RenderMesh> meshes;
-  size_t textured = 0;  // parts drawn with a texture
-};
-
-// Fills `out` from the file's materials() and surface_attributes(); kUnsupported when no
-// material has a readable base colour texture with its texture coordinates.
-Result<void> textured_scene(const MeshFile& file, std::span<const float> ao, TexturedScene& out) {
-  Result<std::vector<MaterialInfo>> mats = file.materials();
-  if (!mats) return mats.error();
-  Result<SurfaceAttributes> attrs = file.surface_attributes();
-  if (!attrs) return attrs.error();
-  const Mesh& mesh = file.mesh();
-  const size_t nt = mesh.triangle_count();
-  out.images.resize(mats->size());
-  std::vector<const AttributeChannel*> uv(mats->size(), nullptr);
-  for (size_t i = 0; i < mats->size(); ++i) {
-    const MaterialInfo& m = (*mats)[i];
-    if (m.base_color_texcoord < 0 || m.width == 0 || m.height == 0 ||
-        m.rgba.size() != size_t{m.width} * m.height * 4)
-      continue;
-    const AttributeChannel* c = attrs->find("TEXCOORD_" + std::to_string(m.base_color_texcoord));
-    if (!c || c->components != 2 || c->element_count() != 3 * nt) continue;
-    uv[i] = c;
-    out.images[i].width = m.width;
-    out.images[i].height = m.height;
-    out.images[i].rgba = m.rgba;
-  }
-  // Parts: per instance (the whole mesh when there are none), per material, in material order.
-  std::vector<RenderMesh> placed = render_meshes(mesh, ao);
-  std::vector<std::pair<size_t, size_t>> ranges;  // first triangle, count
-  if (mesh.instances.empty()) {
-    ranges.emplace_back(0, nt);
-  } else {
-    for (const Instance& in : mesh.instances) {
-      if (uint64_t{in.first_triangle} + in.triangle_count > nt)
-        return Error{Status::kInvalidMesh, "an instance's triangle range is outside the triangles"};
-      ranges.emplace_back(in.first_triangle, in.triangle_count);
-    }
-  }
-  if (!attrs->materials.empty() && attrs->materials.size() != nt)
-    return Error{Status::kInvalidMesh, "the surface attributes do not match the triangles"};
-  out.meshes.clear();
-  struct Part {
-    size_t instance;
-    int32_t material;
-  };
-  std::vector<Part> parts;
-  for (size_t r = 0; r < ranges.size() && r < placed.size(); ++r) {
-    std::vector<int32_t> seen;
-    for (size_t t = ranges[r].first; t < ranges[r].first + ranges[r].second; ++t) {
-      const int32_t m = attrs->materials.empty() ? kNoMaterial : attrs->materials[t];
-      if (std::find(seen.begin(), seen.end(), m) == seen.end()) seen.push_back(m);
-    }
-    std::sort(seen.begin(), seen.end());
-    for (int32_t m : seen) parts.push_back({r, m});
-  }
-  out.triangles.assign(parts.size(), {});
-  out.corner_uv.assign(parts.size(), {});
-  for (size_t p = 0; p < parts.size(); ++p) {
-    const auto [r, m] = parts[p];
-    const bool known = m >= 0 && static_cast<size_t>(m) < mats->size();
-    const AttributeChannel* c = known ? uv[static_cast<size_t>(m)] : nullptr;
-    for (size_t t = ranges[r].first; t < ranges[r].first + ranges[r].second; ++t) {
-      const int32_t tm = attrs->materials.empty() ? kNoMaterial : attrs->materials[t];
-      if (tm != m) continue;
-      out.triangles[p].insert(out.triangles[p].end(), &mesh.triangles[3 * t],
-                              &mesh.triangles[3 * t] + 3);
-      if (c)
-        out.corner_uv[p].insert(out.corner_uv[p].end(), &c->values[6 * t], &c->values[6 * t] + 6);
-    }
-    RenderMesh rm = placed[r];
-    rm.triangles = out.triangles[p];
-    if (known) {
-      const MaterialInfo& mi = (*mats)[static_cast<size_t>(m)];
-      if (c) {
-        rm.corner_uv = out.corner_uv[p];
-        rm.texture = &out.images[static_cast<size_t>(m)];
-        rm.texture_factor = mi.base_color;
-        ++out.textured;
-      } else {
-        for (size_t j = 0; j < 3; ++j) rm.color[j] = linear_to_srgb(mi.base_color[j]);
-      }
-    }
-    out.meshes.push_back(rm);
-  }
-  if (out.textured == 0)
-    return Error{Status::kUnsupported,
-                 "--texture: no material has a readable base colour texture with its texture "
-                 "coordinates"};
-  return {};
-}
-
 int run_render(const RenderArgs& a) {
   int code = kExitOk;
   std::optional<RenderOptions> o = render_options(a.view, code);
@@ -290,14 +192,18 @@ int run_render(const RenderArgs& a) {
       what = "shaded x baked float AO";
     }
     if (a.texture) {
-      TexturedScene scene;
-      if (Result<void> t = textured_scene(*file, ao, scene); !t)
-        return fail(a.input, t.error(),
-                    "a glTF with a baseColorTexture and its TEXCOORD_n, or an OBJ with vt and an "
-                    "MTL map_Kd");
-      what += ", " + std::to_string(scene.textured) + " textured part" +
-              (scene.textured == 1 ? "" : "s");
-      image = render(scene.meshes, *o);
+      Result<std::vector<MaterialInfo>> mats = file->materials();
+      if (!mats) return fail(a.input, mats.error());
+      Result<SurfaceAttributes> attrs = file->surface_attributes();
+      if (!attrs) return fail(a.input, attrs.error());
+      Result<TexturedScene> scene = textured_scene(mesh, *attrs, *mats, ao);
+      if (!scene)
+        return fail(a.input, scene.error(),
+                    "--texture needs a glTF with a baseColorTexture and its TEXCOORD_n, or an OBJ "
+                    "with vt and an MTL map_Kd");
+      what += ", " + std::to_string(scene->textured) + " textured part" +
+              (scene->textured == 1 ? "" : "s");
+      image = render(scene->meshes, *o);
     } else {
       image = render(mesh, *o, ao);
     }

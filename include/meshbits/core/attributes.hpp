@@ -6,6 +6,7 @@
 // (normalized integer accessors are converted to [0, 1] or [-1, 1] as glTF defines).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -41,6 +42,19 @@ struct SurfaceAttributes {
       if (c.name == name) return &c;
     return nullptr;
   }
+};
+
+// One material of a mesh file, as MeshFile::materials() (io/mesh_file.hpp) reads it (glTF
+// pbrMetallicRoughness base colour; OBJ MTL Kd / d / map_Kd). The texture, if any, is decoded to
+// RGBA8 (4 bytes per pixel, rows from the top, values as stored: sRGB for a base colour texture).
+// Also what textured_scene() (render/render.hpp) draws with.
+struct MaterialInfo {
+  std::string name;
+  std::array<float, 4> base_color{1, 1, 1, 1};  // linear factor (glTF baseColorFactor, OBJ Kd + d)
+  int32_t base_color_texcoord = -1;  // TEXCOORD_n set of the base colour texture, -1 none
+  uint32_t width = 0, height = 0;    // of `rgba`; 0 when there is no (readable) texture
+  std::vector<uint8_t> rgba;         // width x height x 4 bytes
+  bool double_sided = false;
 };
 
 }  // namespace meshbits

@@ -30,18 +30,6 @@ Result<FileFormat> format_from_extension(const std::filesystem::path& path);
 class MeshFile;
 struct FragmentWriteOptions;
 
-// One material of a mesh file, as MeshFile::materials() reads it (glTF pbrMetallicRoughness base
-// colour; OBJ MTL Kd / d / map_Kd). The texture, if any, is decoded to RGBA8 (4 bytes per pixel,
-// rows from the top, values as stored: sRGB for a base colour texture).
-struct MaterialInfo {
-  std::string name;
-  std::array<float, 4> base_color{1, 1, 1, 1};  // linear factor (glTF baseColorFactor, OBJ Kd + d)
-  int32_t base_color_texcoord = -1;  // TEXCOORD_n set of the base colour texture, -1 none
-  uint32_t width = 0, height = 0;    // of `rgba`; 0 when there is no (readable) texture
-  std::vector<uint8_t> rgba;         // width x height x 4 bytes
-  bool double_sided = false;
-};
-
 // Write a copy of `file` (with its current positions, exactly as save() would) to `out` that also
 // carries per-vertex colours, e.g. baked ambient occlusion for viewing.
 //   rgb: 3 floats per vertex of file.mesh() (vertex numbers of Mesh::positions), linear 0..1

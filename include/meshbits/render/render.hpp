@@ -125,6 +125,35 @@ struct RenderMesh {
   std::array<float, 4> texture_factor{1, 1, 1, 1};
 };
 
+// A mesh file's textured look, ready for render(): its triangles split by instance and material,
+// each part with its base colour texture (the corner UVs of the material's TEXCOORD_n) or, without
+// one, its base colour factor as `color`. `meshes` borrows from the other members: keep the scene
+// alive (it may be moved, not copied) while rendering.
+struct TexturedScene {
+  std::vector<Image> images;  // one per material (empty when it has no texture)
+  std::vector<std::vector<uint32_t>> triangles;
+  std::vector<std::vector<float>> corner_uv;
+  std::vector<RenderMesh> meshes;  // the parts, per instance, materials ascending
+  size_t textured = 0;             // parts drawn with a texture
+
+  TexturedScene() = default;
+  TexturedScene(TexturedScene&&) = default;
+  TexturedScene& operator=(TexturedScene&&) = default;
+  TexturedScene(const TexturedScene&) = delete;
+  TexturedScene& operator=(const TexturedScene&) = delete;
+};
+
+// `mesh` (placed by its instances, with optional per-vertex AO as render_meshes() takes it) drawn
+// with `attributes` and `materials` (MeshFile::surface_attributes() and materials() of its file).
+// A material's texture is used when it has one (width x height x 4 bytes) and `attributes` has its
+// TEXCOORD_n with 2 components per corner. Errors: kUnsupported when no material is drawn with a
+// texture ("no material has a readable base colour texture with its texture coordinates");
+// kInvalidMesh when an instance's range or `attributes.materials` does not match the triangles.
+// Cost: O(triangles + texels) copies.
+Result<TexturedScene> textured_scene(const Mesh& mesh, const SurfaceAttributes& attributes,
+                                     std::span<const MaterialInfo> materials,
+                                     std::span<const float> vertex_ao = {});
+
 struct RenderOptions {
   uint32_t width = 1024, height = 1024;  // 1..16384 each
   View view{};

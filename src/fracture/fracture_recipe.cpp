@@ -146,6 +146,7 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
   std::vector<double> values(size_t{q} * q * q);
   const bool has_noise = vol.noise >= 0 && static_cast<size_t>(vol.noise) < recipe.noises.size();
   auto slab = [&](size_t k) {
+    if (!has_noise) return;  // volume_density() is 0 (the table starts at 0)
     const float z = static_cast<float>(-1 + spacing * static_cast<double>(k));
     std::vector<float> xyz;
     std::vector<size_t> at;  // index in `values` of each point
@@ -160,7 +161,6 @@ Result<SolidMesh> build_volume(const Recipe& recipe, const VolumeCutter& vol,
         at.push_back((k * q + j) * q + i);
       }
     }
-    if (!has_noise) return;  // volume_density() is 0 (the table starts at 0)
     std::vector<float> out(at.size());
     eval_noise(recipe.noises[static_cast<size_t>(vol.noise)], xyz, out);
     for (size_t m = 0; m < at.size(); ++m) values[at[m]] = double{out[m]};

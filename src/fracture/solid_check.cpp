@@ -38,7 +38,8 @@ Result<void> check_closed(const SolidMesh& s, std::string_view what) {
   // Directed edges (from << 32 | to) with their position 3 t + k (edge k of triangle t runs from
   // corner k to corner k + 1), sorted; then each one's reverse, found by a merge with the
   // reversed keys sorted the same way (two sorts and linear passes instead of a binary search
-  // per edge and per fan step: the fragment checks of a fracture spent 4% in here).
+  // per edge and per fan step: 3.8% of a 1-thread cube_crack_noise profile before, the input check
+  // of bulb_4 6.0 -> 4.5 ms after).
   const size_t ne = 3 * nt;
   std::vector<std::pair<uint64_t, uint32_t>> edges(ne);
   for (size_t t = 0; t < nt; ++t)

@@ -28,9 +28,10 @@ export function tempDir() {
   return dir;
 }
 
-/** How long one program the tests run may take (ms; MESHBITS_TEST_CHILD_TIMEOUT overrides). The
- *  slowest here takes ~2 s; a program still running after this is killed and its test fails
- *  naming it, instead of the suite waiting forever. */
+/** How long one program the Node and browser tests run may take (ms; MESHBITS_TEST_CHILD_TIMEOUT
+ *  overrides); none takes more than a few seconds here (the longest test, 2.7 s, runs several).
+ *  A program still running after this is killed and its test fails naming it, instead of the
+ *  suite waiting forever. */
 export const CHILD_TIMEOUT_MS = Number(process.env.MESHBITS_TEST_CHILD_TIMEOUT) || 180000;
 const childOptions = { encoding: 'utf8', maxBuffer: 1 << 26, timeout: CHILD_TIMEOUT_MS, killSignal: 'SIGKILL' };
 

@@ -130,8 +130,7 @@ float eval_noise(const NoiseGraph& graph, float x, float y, float z);
 
 // Batch forms: xyz holds 3 floats per point (xy 2, for the 2D value), out one float per point;
 // they equal the scalar calls bit for bit and are faster (the graph is walked once per batch, each
-// node looping over the points; rock_volume's 110,592 samples: 27 -> 20 ms of cutters on 2
-// threads). out.size() * 3 == xyz.size() (* 2 == xy.size()) is asserted. Allocates O(n * depth).
+// node looping over the points; rock_volume's cutters: 26-27 -> 19-20 ms on 2 threads). out.size() * 3 == xyz.size() (* 2 == xy.size()) is asserted. Allocates O(n * depth).
 void eval_noise(const NoiseGraph& graph, std::span<const float> xyz, std::span<float> out);
 void eval_noise_2d(const NoiseGraph& graph, std::span<const float> xy, std::span<float> out);
 

@@ -7,6 +7,8 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { inflateSync } from 'node:zlib';
 
+import { CHILD_TIMEOUT_MS } from '../helpers.mjs';
+
 export const webDir = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 export const repoDir = path.resolve(webDir, '..');
 export const cli = process.env.MESHBITS_CLI || path.join(repoDir, 'build/release/meshbits');
@@ -30,28 +32,25 @@ export function tempDir() {
   return { dir, remove: () => rmSync(dir, { recursive: true, force: true }) };
 }
 
-// How long one CLI run may take (ms; MESHBITS_TEST_CHILD_TIMEOUT overrides): the slowest here
-// takes ~3 s. One still running after this is killed and its test fails naming it, instead of the
-// suite waiting forever.
-export const childTimeoutMs = Number(process.env.MESHBITS_TEST_CHILD_TIMEOUT) || 180000;
-const childOptions = { encoding: 'utf8', maxBuffer: 1 << 28, timeout: childTimeoutMs, killSignal: 'SIGKILL' };
-const cliError = (args, e, stderr) =>
-  new Error(`meshbits ${args.join(' ')}: ${e.killed && e.signal === 'SIGKILL' ? `still running after ${childTimeoutMs / 1000} s, killed` : stderr || e.message}`);
+// A CLI run still going after CHILD_TIMEOUT_MS (../helpers.mjs) is killed and its test fails
+// naming it, instead of the suite waiting forever.
+const childOptions = { encoding: 'utf8', maxBuffer: 1 << 28, timeout: CHILD_TIMEOUT_MS, killSignal: 'SIGKILL' };
+const cliError = (args, timedOut, why) =>
+  new Error(`meshbits ${args.join(' ')}: ${timedOut ? `still running after ${CHILD_TIMEOUT_MS / 1000} s, killed` : why}`);
 
 // Runs the meshbits CLI; returns stdout (throws with stderr on a non-zero exit or a timeout).
 export function meshbits(...args) {
   try {
     return execFileSync(cli, args, { ...childOptions, stdio: ['ignore', 'pipe', 'pipe'] });
   } catch (e) {
-    if (e.code === 'ETIMEDOUT') throw cliError(args, { killed: true, signal: 'SIGKILL' }, '');
-    throw cliError(args, e, e.stderr);
+    throw cliError(args, e.code === 'ETIMEDOUT', e.stderr || e.message);
   }
 }
 
 // Runs the meshbits CLI without blocking; resolves to stdout (rejects with stderr).
 export function meshbitsAsync(...args) {
   return new Promise((ok, fail) => {
-    execFile(cli, args, childOptions, (e, stdout, stderr) => (e ? fail(cliError(args, e, stderr)) : ok(stdout)));
+    execFile(cli, args, childOptions, (e, stdout, stderr) => (e ? fail(cliError(args, e.killed, stderr || e.message)) : ok(stdout)));
   });
 }
 
